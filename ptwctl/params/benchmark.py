@@ -1,0 +1,141 @@
+"""The Whipple bicycle of Meijaard et al. (2007), Table 1, in ptwctl's axes and back.
+
+The benchmark uses x forward, y right, z down with the rear contact as origin;
+ptwctl uses ISO 8855 (x forward, y left, z up).  The change is (x, -y, -z):
+heights change sign and so does every product of inertia J_xz (J'_xz = -J_xz).
+The steering axis meets the ground at w + c.  Arithmetic is done on the
+decimal literals (``Decimal(repr(x))``), so the round trip
+``to_meijaard2007(parse(from_meijaard2007(t))) == t`` holds exactly.
+
+Reference: J.P. Meijaard, J.M. Papadopoulos, A. Ruina, A.L. Schwab, Proc. R.
+Soc. A 463 (2007) 1955-1982, doi:10.1098/rspa.2007.1857.
+"""
+
+from __future__ import annotations
+
+import math
+from decimal import Decimal
+from typing import Mapping
+
+from ..errors import ParameterError
+from .parameter_set import ParameterSet
+
+__all__ = ["MEIJAARD2007_TABLE1", "from_meijaard2007", "to_meijaard2007"]
+
+#: Meijaard et al. 2007, Table 1 (exact values), in the benchmark's own axes (z down).
+MEIJAARD2007_TABLE1 = {
+    "w": 1.02, "c": 0.08, "lam": math.pi / 10, "g": 9.81,
+    "rR": 0.3, "mR": 2.0, "IRxx": 0.0603, "IRyy": 0.12,
+    "xB": 0.3, "zB": -0.9, "mB": 85.0, "IBxx": 9.2, "IByy": 11.0, "IBzz": 2.8, "IBxz": 2.4,
+    "xH": 0.9, "zH": -0.7, "mH": 4.0, "IHxx": 0.05892, "IHyy": 0.06, "IHzz": 0.00708, "IHxz": -0.00756,
+    "rF": 0.35, "mF": 3.0, "IFxx": 0.1405, "IFyy": 0.28,
+}
+
+_SRC = "Meijaard et al. 2007, Table 1"
+
+
+def _d(x: float) -> Decimal:
+    return Decimal(repr(float(x)))
+
+
+def from_meijaard2007(table: Mapping[str, float] = MEIJAARD2007_TABLE1, *, slip_stiffness: float = 1.0e4,
+                      radial_stiffness: float = 1.0e6, radial_damping: float = 2.0e3) -> dict:
+    """Benchmark parameters -> a ptwctl parameter mapping (load it with ``parse_parameters``).
+
+    Parameters
+    ----------
+    table : mapping
+        The 26 Table 1 symbols (``w, c, lam, g, rR, mR, IRxx, IRyy, xB, zB, mB,
+        IBxx, IByy, IBzz, IBxz, xH, zH, mH, IHxx, IHyy, IHzz, IHxz, rF, mF, IFxx,
+        IFyy``) in the benchmark's axes and SI units.
+    slip_stiffness : float
+        Cornering and longitudinal slip stiffness per unit load (1/rad): the
+        Whipple (no-slip) limit is approached as it grows.
+    radial_stiffness, radial_damping : float
+        Radial tyre spring (N/m) and damper (N s/m); the plant preloads the
+        spring with the static load so there is no sinkage.
+
+    Returns
+    -------
+    dict
+        A mapping in the schema's layout, every value with its source.
+    """
+    missing = sorted(set(MEIJAARD2007_TABLE1) - set(table))
+    if missing:
+        raise ParameterError(f"benchmark table: missing {', '.join(missing)}; give all 26 Table 1 symbols")
+    t = {k: float(v) for k, v in table.items()}
+
+    def v(value, unit, source=_SRC, fill=None):
+        entry = {"value": value, "unit": unit, "source": source}
+        if fill:
+            entry["fill"] = fill
+        return entry
+
+    whipple = "Whipple limit: rigid no-slip contact is approached by stiff compliant tyres"
+    axis_x = float(_d(t["w"]) + _d(t["c"]))
+
+    def tyre():
+        return {
+            "crown_radius": v(0.0, "m", "knife-edge wheels (benchmark)"),
+            "radial_stiffness": v(radial_stiffness, "N/m", whipple, "not in the benchmark"),
+            "radial_damping": v(radial_damping, "N s/m", whipple, "not in the benchmark"),
+            "linear": {
+                "cornering": v(slip_stiffness, "1/rad", whipple, "not in the benchmark"),
+                "camber": v(0.0, "1/rad", "no camber thrust at the no-slip limit"),
+                "aligning": v(0.0, "m/rad", "knife edge: no aligning moment"),
+                "twisting": v(0.0, "m/rad", "knife edge: no twisting moment"),
+                "longitudinal": v(slip_stiffness, "1", whipple, "not in the benchmark"),
+            },
+            "relaxation": {"law": {"value": "constant", "source": whipple},
+                           "length": v(1e-3, "m", whipple, "relaxation is switched off for the benchmark limit")},
+        }
+
+    return {
+        "name": "benchmark-bicycle",
+        "description": "Meijaard et al. 2007 Whipple benchmark bicycle (rigid rider, knife-edge wheels)",
+        "environment": {"gravity": v(t["g"], "m/s^2"),
+                        "road_friction": v(1.0, "1", "no saturation at the benchmark limit")},
+        "main_frame": {"mass": v(t["mB"], "kg"), "com": v([t["xB"], -t["zB"]], "m"),
+                       "inertia": v([t["IBxx"], t["IByy"], t["IBzz"], -t["IBxz"]], "kg m^2")},
+        "steering": {"axis_point": v([axis_x, 0.0], "m", f"{_SRC}: w + c on the ground"),
+                     "caster": v(t["lam"], "rad", f"{_SRC}: steer axis tilt lambda"),
+                     "damper": v(0.0, "N m s/rad", "no steering damper in the benchmark")},
+        "steering_assembly": {"mass": v(t["mH"], "kg"), "com": v([t["xH"], -t["zH"]], "m"),
+                              "inertia": v([t["IHxx"], t["IHyy"], t["IHzz"], -t["IHxz"]], "kg m^2")},
+        "front_wheel": {"mass": v(t["mF"], "kg"), "centre": v([t["w"], t["rF"]], "m"),
+                        "radius": v(t["rF"], "m"), "inertia": v([t["IFxx"], t["IFyy"]], "kg m^2")},
+        "rear_wheel": {"mass": v(t["mR"], "kg"), "centre": v([0.0, t["rR"]], "m"),
+                       "radius": v(t["rR"], "m"), "inertia": v([t["IRxx"], t["IRyy"]], "kg m^2")},
+        "front_tyre": tyre(),
+        "rear_tyre": tyre(),
+    }
+
+
+def to_meijaard2007(params: ParameterSet) -> dict[str, float]:
+    """A ptwctl set of the benchmark's form -> the 26 Table 1 symbols (benchmark axes).
+
+    Raises
+    ------
+    ParameterError
+        If the set has bodies the Whipple model lacks (suspension, rider, swing arm).
+    """
+    extra = [s for s in ("lower_fork", "swing_arm", "rider_pelvis", "rider_upper_body") if s in params]
+    if extra:
+        raise ParameterError(
+            f"{params.name}: [{extra[0]}]: the Whipple benchmark has no such body; "
+            f"use a set without {', '.join(extra)}")
+    mf, st, fw, rw = params["main_frame"], params["steering_assembly"], params["front_wheel"], params["rear_wheel"]
+    axis_x, axis_z = params["steering"]["axis_point"]
+    if axis_z != 0.0:
+        raise ParameterError(f"{params.name}: steering.axis_point = {list(params['steering']['axis_point'])}: "
+                             "give the benchmark's ground point [w + c, 0]")
+    return {
+        "w": fw["centre"][0], "c": float(_d(axis_x) - _d(fw["centre"][0])),
+        "lam": params["steering"]["caster"], "g": params["environment"]["gravity"],
+        "rR": rw["radius"], "mR": rw["mass"], "IRxx": rw["inertia"][0], "IRyy": rw["inertia"][1],
+        "xB": mf["com"][0], "zB": -mf["com"][1], "mB": mf["mass"],
+        "IBxx": mf["inertia"][0], "IByy": mf["inertia"][1], "IBzz": mf["inertia"][2], "IBxz": -mf["inertia"][3],
+        "xH": st["com"][0], "zH": -st["com"][1], "mH": st["mass"],
+        "IHxx": st["inertia"][0], "IHyy": st["inertia"][1], "IHzz": st["inertia"][2], "IHxz": -st["inertia"][3],
+        "rF": fw["radius"], "mF": fw["mass"], "IFxx": fw["inertia"][0], "IFyy": fw["inertia"][1],
+    }

@@ -1,0 +1,66 @@
+"""Every numerical tolerance the test suite uses, each with the reason for its size.
+
+Tests import from here; a tolerance is never typed into a test.
+"""
+
+# --- parameters -------------------------------------------------------------
+# Unit conversions and axis changes are exact algebra in double precision:
+# a handful of roundings of numbers of order 1.
+ROUND_TRIP_RTOL = 1e-12
+# Derived geometry of the benchmark bicycle (trail 0.08 m, wheelbase 1.02 m):
+# one subtraction of numbers of order 1, so a few ulps.
+BENCHMARK_GEOMETRY_ATOL = 1e-12
+# Published motorcycle geometry is printed to 0.5 mm (SEL04 trail 0.0965 m,
+# SL2001 trail 0.1065 m): agree within the source's last printed digit.
+PUBLISHED_GEOMETRY_ATOL = 6e-4
+# Published static loads are printed to 1 N.
+PUBLISHED_LOAD_ATOL = 1.0
+
+# --- tyre (ptwctl.plant.tyre) ----------------------------------------------
+# Closed-form MF values at Fz = Fz0 are a few elementary-function calls:
+# double precision leaves ~1e-15; 1e-9 is PLANT.md check 6.
+TYRE_CLOSED_FORM_RTOL = 1e-9
+# Central-difference slopes dFy/dalpha, dFy/dgamma at zero slip with a step of
+# 1e-6 rad: truncation h**2*f'''/(6*f') is 7e-12 (front) and 4e-11 (rear,
+# B_y**2 ~ 300 with E_y = -2.2); round-off eps*|Fy|/(h*K) ~ 1e-16. 1e-9 leaves
+# a factor 25 over the worst observed error.
+TYRE_FINITE_DIFFERENCE_RTOL = 1e-9
+# Peak forces: the Fx maximum found by a bounded Brent search (xatol 1e-10) is
+# off by O(B_x**2 * 1e-20) since the maximum is quadratic; the Fy supremum
+# evaluated at alpha = 1e10 rad misses the asymptote by
+# C*cot(C*pi/2)/((1 - E)*B*alpha) ~ 1e-12. 1e-9 covers both with margin.
+TYRE_PEAK_RTOL = 1e-9
+# Reference numbers printed in plant_anchors.md section 2.3 are roundings, so a
+# value agrees if it is within half a unit of the last printed digit.
+TYRE_PRINTED_DIGIT_FRACTION = 0.5
+# Mirror-image evaluations (odd symmetry) and symbolic-vs-float evaluation run
+# the same ~100 elementary operations on numbers of order Fz; rounding differs
+# by a few ulps per operation at worst, so 1e-12 of Fz is ample.
+TYRE_ROUNDOFF_RTOL = 1e-12
+
+# --- suspension (ptwctl.plant.suspension) -----------------------------------
+# Closed-form spring, linkage and exact piecewise values: a few products and
+# sums of numbers of order 1e3..1e5, so a few ulps; 1e-12 leaves margin for
+# the different operation order of the test's reference formula.
+SUSPENSION_CLOSED_FORM_RTOL = 1e-12
+# Smoothed law vs exact law >= 20 widths from every kink: the Gaussian tails
+# there are < 1e-88 of the width; 1e-9 is the requirement of the brief, and
+# rounding (~1e-16 of the force) is far below it.
+SUSPENSION_FAR_FIELD_RTOL = 1e-9
+# dV/dx (casadi AD of the analytic potential) vs the elastic force, and V vs
+# adaptive quadrature (scipy quad, epsrel 1e-12): a few roundings of terms of
+# order k_stop*travel, relative to the largest force on the grid.
+SUSPENSION_POTENTIAL_RTOL = 1e-9
+# SX/MX casadi.Function vs the float path: the same operations, possibly
+# reordered by casadi's graph; a few ulps.
+SUSPENSION_SYMBOLIC_RTOL = 1e-12
+# Absolute rounding slack (N per N/m of stop stiffness per m of penetration)
+# for the error bounds of the smoothed stops: Φ(u) = (1 + erf(u/√2))/2 loses
+# its tail to cancellation, so s·Φ carries an absolute error of ~1e-16·|s|.
+SUSPENSION_TAIL_ROUNDING = 1e-15
+# SEL04 wheel rate 58 570 N/m / 1.81² = 17 878 N/m vs the source's 17.95 kN/m:
+# the source prints the motion ratio 1.81 to three figures (±0.005, i.e.
+# ±0.55 % on 1/MR²); 17.95 kN/m corresponds to MR = 1.8064. 0.6 % covers it.
+WHEEL_RATE_SOURCE_RTOL = 6e-3
+
+# --- multibody plant (ptwctl.plant) -----------------------------------------
