@@ -1,0 +1,13 @@
+"""The full nonlinear motorcycle-rider plant: force laws, multibody equations, model, trim, simulation."""
+
+from .compiled import cache_dir
+from .model import INPUT_NAMES, PARAMETER_NAMES, Model, ModelOptions, build_model
+from .simulate import STATUSES, SimulationResult, pulse, simulate
+from .suspension import Smoothing
+from .trim import CYCLIC_STATES, Trim, trim_straight
+
+__all__ = [
+    "Model", "ModelOptions", "build_model", "INPUT_NAMES", "PARAMETER_NAMES", "cache_dir",
+    "simulate", "SimulationResult", "pulse", "STATUSES", "Smoothing",
+    "Trim", "trim_straight", "CYCLIC_STATES",
+]

@@ -1,0 +1,103 @@
+"""Compile the model's casadi functions to C once, cached on disk.
+
+The cache key is a hash of the parameter values, the model options, the
+ptwctl and casadi versions and this module's derivation version.  The cache
+folder is ``$PTWCTL_CACHE`` or ``~/.cache/ptwctl``.  Where no C compiler is
+found (or compilation fails) the functions run uncompiled in casadi's virtual
+machine, with the same results.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import shutil
+import subprocess
+import tempfile
+import warnings
+from pathlib import Path
+
+import casadi as ca
+
+__all__ = ["cache_dir", "compiled_functions", "DERIVATION_VERSION"]
+
+#: Bump when the derivation changes, so stale compiled code is never reused.
+DERIVATION_VERSION = 1
+
+
+def cache_dir() -> Path:
+    """The on-disk cache folder of compiled models."""
+    return Path(os.environ.get("PTWCTL_CACHE", Path.home() / ".cache" / "ptwctl"))
+
+
+def _compiler() -> str | None:
+    return os.environ.get("CC") or shutil.which("gcc") or shutil.which("cc") or shutil.which("clang")
+
+
+def _key(params, options) -> str:
+    from importlib.metadata import PackageNotFoundError, version
+    try:
+        ours = version("ptwctl")
+    except PackageNotFoundError:
+        ours = "source"
+    text = "|".join([params.digest(), options.key(), ours, ca.__version__, str(DERIVATION_VERSION)])
+    return hashlib.sha256(text.encode()).hexdigest()[:20]
+
+
+def _functions(symbolic) -> list[ca.Function]:
+    x, u, p = symbolic["x"], symbolic["u"], symbolic["p"]
+    xdot, y = ca.cse(symbolic["xdot"]), ca.cse(symbolic["y"])
+    return [ca.Function("ptw_rhs", [x, u, p], [xdot], ["x", "u", "p"], ["xdot"]),
+            ca.Function("ptw_outputs", [x, u, p], [y], ["x", "u", "p"], ["y"])]
+
+
+def _compile(functions, folder: Path, compiler: str) -> Path:
+    folder.mkdir(parents=True, exist_ok=True)
+    library = folder / "ptw_model.so"
+    with tempfile.TemporaryDirectory(dir=folder) as tmp:
+        generator = ca.CodeGenerator("ptw_model.c", {"with_header": False})
+        for function in functions:
+            generator.add(function)
+        cwd = os.getcwd()
+        try:
+            os.chdir(tmp)
+            generator.generate()
+        finally:
+            os.chdir(cwd)
+        target = Path(tmp) / "ptw_model.so"
+        subprocess.run([compiler, "-O1", "-fPIC", "-shared", "-o", str(target), str(Path(tmp) / "ptw_model.c"),
+                        "-lm"], check=True, capture_output=True, timeout=600)
+        os.replace(target, library)  # atomic: a half-written library is never loaded
+    return library
+
+
+def compiled_functions(params, options, compile="auto"):
+    """``(rhs, outputs, symbolic, is_compiled)`` for a parameter set and options.
+
+    Parameters
+    ----------
+    params : ParameterSet
+    options : ModelOptions
+    compile : bool or "auto"
+        See :func:`ptwctl.plant.build_model`.
+    """
+    from .model import derive
+    symbolic = derive(params, options)
+    functions = _functions(symbolic)
+    compiler = _compiler() if compile else None
+    if compile is True and compiler is None:
+        warnings.warn("no C compiler found: the model runs uncompiled", RuntimeWarning, stacklevel=3)
+    if compiler is None:
+        return functions[0], functions[1], symbolic, False
+    folder = cache_dir() / _key(params, options)
+    library = folder / "ptw_model.so"
+    try:
+        if not library.is_file():
+            _compile(functions, folder, compiler)
+        loaded = [ca.external(f.name(), str(library)) for f in functions]
+    except (OSError, subprocess.SubprocessError, RuntimeError) as exc:
+        if compile is True:
+            raise
+        warnings.warn(f"compiling the model failed ({exc}); it runs uncompiled", RuntimeWarning, stacklevel=3)
+        return functions[0], functions[1], symbolic, False
+    return loaded[0], loaded[1], symbolic, True

@@ -1,0 +1,227 @@
+"""Time integration of the full model, with events that end a run with a status.
+
+Two integrators: a fixed-step Runge-Kutta 4 whose step is compiled C code
+(``method="rk4"``), and casadi's adaptive CVODES (``method="cvodes"``, BDF with
+the exact jacobian).  Inputs are held constant over each sample interval
+(zero-order hold) and come from a callable ``inputs(t, x) -> {name: value}``
+or a table ``{name: (times, values)}`` (linear interpolation) or
+``{name: callable(t)}``.  Events, checked at every sample: a fall (|roll|
+beyond a limit), a wheel lift-off (a radial tyre force that would have to pull)
+and a non-finite state.  A run that meets one ends with that status and its
+time; the data up to it are kept.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Callable, Mapping
+
+import casadi as ca
+import numpy as np
+
+from ..errors import SimulationError
+from .model import Model
+
+__all__ = ["SimulationResult", "simulate", "pulse", "STATUSES"]
+
+STATUSES = ("completed", "fell", "lift-off", "non-finite")
+
+
+@dataclass
+class SimulationResult:
+    """The time history of a run.
+
+    Attributes
+    ----------
+    time : ndarray, shape (N,)
+        s.
+    states, inputs, outputs : ndarray, shapes (n_states, N), (n_inputs, N), (n_outputs, N)
+        Rows are signals, columns time points (python-control's rule).
+    state_names, input_names, output_names : tuple of str
+    status : str
+        One of ``STATUSES``.
+    end_time : float
+        Time at which the run ended (s).
+    message : str
+        What ended it.
+    """
+
+    time: np.ndarray
+    states: np.ndarray
+    inputs: np.ndarray
+    outputs: np.ndarray
+    state_names: tuple
+    input_names: tuple
+    output_names: tuple
+    status: str = "completed"
+    end_time: float = 0.0
+    message: str = ""
+    stats: dict = field(default_factory=dict)
+
+    def signal(self, name: str) -> np.ndarray:
+        """The time history of a named output, state or input."""
+        if name in self.output_names:
+            return self.outputs[self.output_names.index(name)]
+        if name in self.input_names:
+            return self.inputs[self.input_names.index(name)]
+        raise SimulationError(f"signal {name!r}: not in this result; outputs: {', '.join(self.output_names)}")
+
+    def summary(self) -> dict:
+        """Status, end time and peak absolute values of the main signals."""
+        peaks = {}
+        for name in ("roll", "steer", "yaw_rate", "roll_rate", "steer_rate", "lateral_acceleration",
+                     "front_normal_load", "rear_normal_load", "front_lateral_force", "rear_lateral_force",
+                     "fork_travel", "swing_arm", "pelvis_offset", "torso_lean", "steer_torque", "drive_torque"):
+            if (name in self.output_names or name in self.input_names) and self.time.size:
+                peaks[name] = float(np.max(np.abs(self.signal(name))))
+        return {"status": self.status, "end_time": float(self.end_time), "message": self.message,
+                "samples": int(self.time.size), "peak_abs": peaks, **self.stats}
+
+
+def pulse(amplitude: float, start: float, width: float) -> Callable[[float], float]:
+    """A rectangular pulse of ``amplitude`` from ``start`` for ``width`` seconds."""
+    return lambda t: amplitude if start <= t < start + width else 0.0
+
+
+def _input_function(model: Model, inputs) -> Callable[[float, np.ndarray], np.ndarray]:
+    base = np.zeros(len(model.input_names))
+    if inputs is None:
+        return lambda t, x: base
+    if callable(inputs):
+        def from_callable(t, x):
+            value = inputs(t, x)
+            if isinstance(value, Mapping):
+                return model.input_vector(**value)
+            return np.asarray(value, float)
+        return from_callable
+    if not isinstance(inputs, Mapping):
+        raise SimulationError(f"inputs = {type(inputs).__name__}: give a callable (t, x) -> {{name: value}} "
+                              f"or a mapping {{name: callable(t) or (times, values)}}")
+    channels = []
+    for name, spec in inputs.items():
+        if name not in model.input_names:
+            raise SimulationError(f"inputs.{name}: unknown input; inputs: {', '.join(model.input_names)}")
+        index = model.input_names.index(name)
+        if callable(spec):
+            channels.append((index, spec))
+        else:
+            times, values = (np.asarray(a, float) for a in spec)
+            channels.append((index, lambda t, tt=times, vv=values: float(np.interp(t, tt, vv))))
+
+    def from_table(t, x):
+        u = base.copy()
+        for index, function in channels:
+            u[index] = function(t)
+        return u
+    return from_table
+
+
+def _rk4_step(model: Model) -> ca.Function:
+    cached = getattr(model, "_rk4_step", None)
+    if cached is not None:
+        return cached
+    sym = model.symbolic
+    x = ca.MX.sym("x", sym["x"].numel())
+    u = ca.MX.sym("u", sym["u"].numel())
+    p = ca.MX.sym("p", sym["p"].numel())
+    h = ca.MX.sym("h")
+    f = model.rhs
+    k1 = f(x, u, p)
+    k2 = f(x + h / 2 * k1, u, p)
+    k3 = f(x + h / 2 * k2, u, p)
+    k4 = f(x + h * k3, u, p)
+    step = ca.Function("rk4", [x, u, p, h], [x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)])
+    model._rk4_step = step
+    return step
+
+
+def _cvodes(model: Model, sample_time: float, rtol: float, atol: float) -> ca.Function:
+    sym = model.symbolic
+    parameters = ca.vertcat(sym["u"], sym["p"])
+    dae = {"x": sym["x"], "p": parameters, "ode": sym["xdot"]}
+    options = {"reltol": rtol, "abstol": atol, "max_num_steps": 100000}
+    return ca.integrator("cvodes", "cvodes", dae, 0.0, sample_time, options)
+
+
+def simulate(model: Model, duration: float, x0: np.ndarray, inputs=None, *, sample_time: float = 0.01,
+             method: str = "rk4", step: float = 1e-3, fall_roll: float = math.radians(60),
+             parameters: np.ndarray | None = None, rtol: float = 1e-8, atol: float = 1e-10) -> SimulationResult:
+    """Integrate the model from ``x0`` for ``duration`` seconds.
+
+    Parameters
+    ----------
+    model : Model
+    duration : float
+        s.
+    x0 : ndarray, shape (n_states,)
+        Initial state (e.g. ``trim_straight(model, v).state``).
+    inputs : callable or mapping, optional
+        ``inputs(t, x) -> {name: value}`` (or an input vector), or
+        ``{name: callable(t) or (times, values)}``; held over each sample.
+    sample_time : float
+        Output and input-update interval (s).
+    method : {"rk4", "cvodes"}
+        Fixed-step compiled RK4 with ``step`` (s), or adaptive CVODES with
+        ``rtol``, ``atol``.
+    fall_roll : float
+        |roll| (rad) beyond which the run ends as ``fell``.
+    parameters : ndarray, optional
+        Runtime parameters (default: the parameter set's road friction).
+
+    Returns
+    -------
+    SimulationResult
+    """
+    for label, value in (("duration", duration), ("sample_time", sample_time), ("step", step)):
+        if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+            raise SimulationError(f"{label} = {value!r}: must be a positive number of seconds")
+    if method not in ("rk4", "cvodes"):
+        raise SimulationError(f"method = {method!r}: must be 'rk4' or 'cvodes'")
+    x = np.asarray(x0, float).copy()
+    if x.shape != (model.n_states,):
+        raise SimulationError(f"x0: shape {x.shape}, expected ({model.n_states},); use model.rolling_state(speed)")
+    p = model.default_parameters if parameters is None else np.asarray(parameters, float)
+    input_at = _input_function(model, inputs)
+    n_samples = int(round(duration / sample_time))
+    substeps = max(1, int(math.ceil(sample_time / step - 1e-9)))
+    if method == "rk4":
+        advance = _rk4_step(model).mapaccum(substeps)
+        h = sample_time / substeps
+    else:
+        advance = _cvodes(model, sample_time, rtol, atol)
+    roll = model.state_index("roll")
+    loads = [model.output_index(f"{end}_load_unclipped") for end in ("front", "rear")]
+    times, states, inputs_log, outputs = [], [], [], []
+    status, message, t = "completed", "", 0.0
+    for k in range(n_samples + 1):
+        t = k * sample_time
+        u = input_at(t, x)
+        y = np.array(model.outputs(x, u, p)).ravel()
+        times.append(t)
+        states.append(x.copy())
+        inputs_log.append(u)
+        outputs.append(y)
+        if not np.all(np.isfinite(x)) or not np.all(np.isfinite(y)):
+            status, message = "non-finite", f"a state or output became non-finite at t = {t:.3f} s"
+            break
+        if abs(x[roll]) > fall_roll:
+            status, message = "fell", f"|roll| = {math.degrees(abs(x[roll])):.1f} deg exceeded " \
+                                      f"{math.degrees(fall_roll):.1f} deg at t = {t:.3f} s"
+            break
+        lifted = [end for end, i in zip(("front", "rear"), loads) if y[i] < 0]
+        if lifted:
+            status, message = "lift-off", f"{' and '.join(lifted)} wheel left the road at t = {t:.3f} s"
+            break
+        if k == n_samples:
+            break
+        try:
+            if method == "rk4":
+                x = np.array(advance(x, u, p, h))[:, -1]
+            else:
+                x = np.array(advance(x0=x, p=np.concatenate([u, p]))["xf"]).ravel()
+        except RuntimeError as exc:
+            status, message = "non-finite", f"the integrator failed at t = {t:.3f} s ({str(exc).splitlines()[0]})"
+            break
+    return SimulationResult(np.array(times), np.array(states).T, np.array(inputs_log).T, np.array(outputs).T,
+                            model.state_names, model.input_names, model.output_names, status, t, message)
