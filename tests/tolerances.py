@@ -64,3 +64,21 @@ SUSPENSION_TAIL_ROUNDING = 1e-15
 WHEEL_RATE_SOURCE_RTOL = 6e-3
 
 # --- multibody plant (ptwctl.plant) -----------------------------------------
+# Free-tree energy over 5 s of tumbling, CVODES at rtol 1e-12 / atol 1e-12:
+# the integration error accumulates to ~1e-10 of the energy; PLANT.md check 2
+# asks 1e-8.
+FREE_TREE_ENERGY_RTOL = 1e-8
+# Momentum in zero gravity: the same integration error, relative to the
+# largest component's scale (m v of the whole machine ~ 1e2..1e3).
+FREE_TREE_MOMENTUM_RTOL = 1e-8
+# Statics (PLANT.md check 3): the normal loads balance the weight to the trim
+# tolerance (1e-9 N); the front/rear split moves with the static sinkage and
+# pitch (the centre of mass shifts ~0.1 mm over a 1.41 m wheelbase), so 0.1 %.
+STATIC_LOAD_SPLIT_RTOL = 1e-3
+# Fork and shock sag against the spring laws: the required spring force uses
+# the design lever arms while the trim has pitched by ~1e-4 rad and the swing
+# arm turned by ~5e-4 rad: relative changes of that order in the arms.
+SAG_FORCE_RTOL = 2e-3
+# Straight-running symmetry (PLANT.md check 4): in-plane/lateral coupling of
+# the exact jacobian relative to its largest entry; exact zeros up to rounding.
+SYMMETRY_COUPLING_RTOL = 1e-9

@@ -166,7 +166,7 @@ SCHEMA: dict[str, Section] = {
     "environment": Section(
         "surroundings",
         {
-            "gravity": _num("m/s^2", "positive", "gravitational acceleration"),
+            "gravity": _num("m/s^2", "nonnegative", "gravitational acceleration (0 only for checks)"),
             "road_friction": _num("1", "positive", "road friction relative to the tyre test surface"),
         },
     ),

@@ -146,7 +146,8 @@ def _cvodes(model: Model, sample_time: float, rtol: float, atol: float) -> ca.Fu
 
 def simulate(model: Model, duration: float, x0: np.ndarray, inputs=None, *, sample_time: float = 0.01,
              method: str = "rk4", step: float = 1e-3, fall_roll: float = math.radians(60),
-             parameters: np.ndarray | None = None, rtol: float = 1e-8, atol: float = 1e-10) -> SimulationResult:
+             parameters: np.ndarray | None = None, rtol: float = 1e-8, atol: float = 1e-10,
+             stop_on: tuple[str, ...] = ("fell", "lift-off", "non-finite")) -> SimulationResult:
     """Integrate the model from ``x0`` for ``duration`` seconds.
 
     Parameters
@@ -168,6 +169,8 @@ def simulate(model: Model, duration: float, x0: np.ndarray, inputs=None, *, samp
         |roll| (rad) beyond which the run ends as ``fell``.
     parameters : ndarray, optional
         Runtime parameters (default: the parameter set's road friction).
+    stop_on : tuple of str
+        Events that end the run (a free flight, say, drops ``"lift-off"``).
 
     Returns
     -------
@@ -176,6 +179,9 @@ def simulate(model: Model, duration: float, x0: np.ndarray, inputs=None, *, samp
     for label, value in (("duration", duration), ("sample_time", sample_time), ("step", step)):
         if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
             raise SimulationError(f"{label} = {value!r}: must be a positive number of seconds")
+    unknown = set(stop_on) - set(STATUSES[1:])
+    if unknown:
+        raise SimulationError(f"stop_on: unknown events {sorted(unknown)}; choose from {list(STATUSES[1:])}")
     if method not in ("rk4", "cvodes"):
         raise SimulationError(f"method = {method!r}: must be 'rk4' or 'cvodes'")
     x = np.asarray(x0, float).copy()
@@ -205,11 +211,11 @@ def simulate(model: Model, duration: float, x0: np.ndarray, inputs=None, *, samp
         if not np.all(np.isfinite(x)) or not np.all(np.isfinite(y)):
             status, message = "non-finite", f"a state or output became non-finite at t = {t:.3f} s"
             break
-        if abs(x[roll]) > fall_roll:
+        if "fell" in stop_on and abs(x[roll]) > fall_roll:
             status, message = "fell", f"|roll| = {math.degrees(abs(x[roll])):.1f} deg exceeded " \
                                       f"{math.degrees(fall_roll):.1f} deg at t = {t:.3f} s"
             break
-        lifted = [end for end, i in zip(("front", "rear"), loads) if y[i] < 0]
+        lifted = [end for end, i in zip(("front", "rear"), loads) if y[i] < 0 and "lift-off" in stop_on]
         if lifted:
             status, message = "lift-off", f"{' and '.join(lifted)} wheel left the road at t = {t:.3f} s"
             break
