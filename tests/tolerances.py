@@ -82,3 +82,40 @@ SAG_FORCE_RTOL = 2e-3
 # Straight-running symmetry (PLANT.md check 4): in-plane/lateral coupling of
 # the exact jacobian relative to its largest entry; exact zeros up to rounding.
 SYMMETRY_COUPLING_RTOL = 1e-9
+
+# --- analysis: frequency and plots ------------------------------------------
+# Closed-form |H| and arg H of first- and second-order systems: python-control
+# evaluates C (jwI - A)^-1 B + D by one 1x1 or 2x2 solve whose condition number
+# is at most ~1/zeta = 20 here, so the error is ~20 ulps of numbers of order 1.
+FREQUENCY_CLOSED_FORM_RTOL = 1e-12
+# Margins from a system ("poly" method): python-control finds the crossovers as
+# roots of degree-6 polynomials in w with simple, well-separated roots; the
+# worst observed error is 3e-13 (relative), so 1e-10 leaves a factor of 300.
+MARGIN_POLY_RTOL = 1e-10
+# Margins from a FrequencyResponse: python-control interpolates the data with a
+# cubic spline, error ~ (d ln w)**4 = (ln(1000)/399)**4 ~ 1e-7 relative to |H|
+# on the test grid (400 points over three decades). Observed: 1e-7 dB, 7e-7 deg
+# and 5e-9 relative in frequency; the bounds below leave about a factor 10.
+MARGIN_FROM_DATA_ATOL_DB = 1e-6
+MARGIN_FROM_DATA_ATOL_DEG = 1e-5
+MARGIN_FROM_DATA_FREQUENCY_RTOL = 1e-7
+# --- trim, linearisation, modes ----------------------------------------------
+# Exact jacobians vs central finite differences with a relative step 1e-5:
+# truncation ~ h^2 f''' ~ 1e-10, round-off ~ eps |f| / h ~ 1e-11 of the
+# largest entries; the issue asks 1e-6 (norm-wise, relative).
+LINEARISATION_FD_RTOL = 1e-6
+# Linear vs nonlinear response to a 1 N m, 0.2 s steer-torque pulse at 20 m/s:
+# the peak roll is ~0.3 deg, so quadratic terms are ~1e-3 of the response and
+# RK4 at 1 ms adds ~1e-6; the issue asks 1 % of the peak over 2 s.
+LINEAR_RESPONSE_RTOL = 1e-2
+# Whipple limit with slip stiffness 1e4 per unit load: the no-slip constraint
+# is met to O(1/C), which moves the eigenvalues by <= 5e-4 relative (the
+# castering root at 10 m/s); the issue asks 1e-3.
+WHIPPLE_EIGENVALUE_RTOL = 1e-3
+# Critical speeds (weave 4.29238, capsize 6.02426 m/s): the same O(1/C)
+# shift moves the weave speed by ~1.5e-4 m/s; the issue asks 1e-3 m/s.
+WHIPPLE_CRITICAL_SPEED_ATOL = 1e-3
+# Steady-turn lean vs atan(a/g) with the crown-radius correction: the
+# correction ignores the rider's passive lean, gyroscopic and tyre-slip terms
+# (each ~0.1 deg at 6 m/s^2); the issue asks 0.5 deg.
+STEADY_TURN_LEAN_ATOL_DEG = 0.5

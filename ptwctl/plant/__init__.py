@@ -4,10 +4,11 @@ from .compiled import cache_dir
 from .model import INPUT_NAMES, PARAMETER_NAMES, Model, ModelOptions, build_model
 from .simulate import STATUSES, SimulationResult, pulse, simulate
 from .suspension import Smoothing
-from .trim import CYCLIC_STATES, Trim, trim_straight
+from .linearize import linearize
+from .trim import CYCLIC_STATES, Trim, trim, trim_straight
 
 __all__ = [
     "Model", "ModelOptions", "build_model", "INPUT_NAMES", "PARAMETER_NAMES", "cache_dir",
     "simulate", "SimulationResult", "pulse", "STATUSES", "Smoothing",
-    "Trim", "trim_straight", "CYCLIC_STATES",
+    "Trim", "trim", "trim_straight", "CYCLIC_STATES", "linearize",
 ]

@@ -192,6 +192,30 @@ class Model:
             u[self.input_names.index(name)] = value
         return u
 
+    def state_jacobians(self) -> ca.Function:
+        """``(xdot, A, B) = f(x, u, p)``: exact jacobians of the right-hand side (built once, cached).
+
+        They run in casadi's virtual machine: compiled they would take ~40 s of C
+        compilation for a ~2x gain.
+        """
+        if getattr(self, "_state_jacobians", None) is None:
+            sym = self.symbolic
+            xdot = sym["xdot"]
+            self._state_jacobians = ca.Function(
+                "ptw_state_jacobians", [sym["x"], sym["u"], sym["p"]],
+                [xdot, ca.jacobian(xdot, sym["x"]), ca.jacobian(xdot, sym["u"])])
+        return self._state_jacobians
+
+    def output_jacobians(self) -> ca.Function:
+        """``(y, C, D) = g(x, u, p)``: exact jacobians of the outputs (built once, cached)."""
+        if getattr(self, "_output_jacobians", None) is None:
+            sym = self.symbolic
+            y = sym["y"]
+            self._output_jacobians = ca.Function(
+                "ptw_output_jacobians", [sym["x"], sym["u"], sym["p"]],
+                [y, ca.jacobian(y, sym["x"]), ca.jacobian(y, sym["u"])])
+        return self._output_jacobians
+
     def rolling_state(self, speed: float) -> np.ndarray:
         """Design configuration rolling straight at ``speed`` (m/s), wheels spinning without slip."""
         x = np.zeros(self.n_states)

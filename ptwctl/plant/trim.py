@@ -1,10 +1,15 @@
-"""Equilibria of the full model: straight running at constant speed.
+"""Equilibria of the full model: straight running and steady turns at constant speed.
 
 An equilibrium is a state and input at which every derivative vanishes except
 those of the cyclic coordinates (x, y, yaw and the wheel spin angles), which
 grow at constant rates.  The unknowns are solved by a damped Newton iteration
 with exact casadi jacobians; the lateral states are zero by symmetry at
 straight running, so the solve is robust at exactly zero steer and roll.
+Steady turns continue from straight running in steps of the target (lean,
+path radius or lateral acceleration), each step a Newton solve from the last.
+
+Signs follow ISO 8855: a positive ``radius`` or ``lateral_acceleration`` turns
+left; a positive ``lean`` leans right (so it turns right).
 """
 
 from __future__ import annotations
@@ -17,7 +22,7 @@ import numpy as np
 from ..errors import TrimError
 from .model import Model
 
-__all__ = ["Trim", "trim_straight", "CYCLIC_STATES"]
+__all__ = ["Trim", "trim", "trim_straight", "CYCLIC_STATES"]
 
 #: Coordinates that do not enter the dynamics.
 CYCLIC_STATES = ("x", "y", "yaw", "front_spin", "rear_spin")
@@ -25,6 +30,9 @@ CYCLIC_STATES = ("x", "y", "yaw", "front_spin", "rear_spin")
 _STRAIGHT_UNKNOWNS = ("z", "pitch", "fork_travel", "swing_arm", "front_spin_rate", "rear_spin_rate")
 _STRAIGHT_RESIDUALS = ("vertical_velocity", "pitch_rate", "fork_rate", "swing_arm_rate", "forward_velocity",
                        "front_spin_rate", "rear_spin_rate")
+_TURN_UNKNOWNS = ("z", "roll", "pitch", "twist", "steer", "fork_travel", "swing_arm", "pelvis_offset", "torso_lean",
+                  "lateral_velocity", "yaw_rate", "front_spin_rate", "rear_spin_rate", "front_slip_lag",
+                  "rear_slip_lag")
 
 
 @dataclass(frozen=True)
@@ -56,53 +64,54 @@ class Trim:
         return float(self.inputs[self.input_names.index(name)])
 
 
-def _residual_function(model: Model, unknown_states, unknown_inputs, residual_states):
-    sym = model.symbolic
+def _newton(model, x, u, p, unknown_states, unknown_inputs, residual_states, tolerance, max_iterations,
+            extra=None):
+    """Damped Newton (least squares steps, backtracking) on the chosen unknowns.
+
+    ``extra(x) -> (value, gradient over the unknown states)`` appends one residual.
+    """
+    jacobians = model.state_jacobians()
     rows = [model.state_index(n) for n in residual_states]
-    derivatives = ca.Function("f", [sym["x"], sym["u"], sym["p"]], [sym["xdot"][rows]])
-    z = ca.SX.sym("z", len(unknown_states) + len(unknown_inputs))
-    x = ca.SX.sym("x", sym["x"].numel())
-    u = ca.SX.sym("u", sym["u"].numel())
-    p = ca.SX.sym("p", sym["p"].numel())
-    x_full, u_full = ca.SX(x), ca.SX(u)
-    for k, name in enumerate(unknown_states):
-        x_full[model.state_index(name)] = z[k]
-    for k, name in enumerate(unknown_inputs):
-        u_full[model.input_names.index(name)] = z[len(unknown_states) + k]
-    residual = derivatives(x_full, u_full, p)
-    return ca.Function("trim_residual", [z, x, u, p], [residual, ca.jacobian(residual, z)])
+    cols_x = [model.state_index(n) for n in unknown_states]
+    cols_u = [model.input_names.index(n) for n in unknown_inputs]
 
+    def evaluate(x, u):
+        xdot, a, b = (np.array(m) for m in jacobians(x, u, p))
+        r = xdot.ravel()[rows]
+        jac = np.hstack([a[np.ix_(rows, cols_x)], b[np.ix_(rows, cols_u)]])
+        if extra is not None:
+            value, gradient = extra(x)
+            r = np.append(r, value)
+            jac = np.vstack([jac, np.concatenate([gradient, np.zeros(len(cols_u))])])
+        return r, jac
 
-def _newton(function, z0, x, u, p, tolerance, max_iterations):
-    z = np.array(z0, float)
-    best = (np.inf, z.copy())
+    def apply(x, u, step):
+        x, u = x.copy(), u.copy()
+        x[cols_x] += step[:len(cols_x)]
+        u[cols_u] += step[len(cols_x):]
+        return x, u
+
+    best = (np.inf, x, u)
     for _ in range(max_iterations):
-        r, jac = (np.array(v) for v in function(z, x, u, p))
-        r = r.ravel()
-        norm = np.max(np.abs(r))
+        r, jac = evaluate(x, u)
+        norm = float(np.max(np.abs(r))) if np.all(np.isfinite(r)) else np.inf
         if norm < best[0]:
-            best = (norm, z.copy())
+            best = (norm, x, u)
         if norm < tolerance:
-            return z, norm, True
+            return x, u, norm, True
         step = np.linalg.lstsq(jac, -r, rcond=None)[0]
-        scale = 1.0
-        for _ in range(30):  # backtracking on the residual norm
-            trial = z + scale * step
-            r_trial = np.array(function(trial, x, u, p)[0]).ravel()
-            if np.all(np.isfinite(r_trial)) and np.max(np.abs(r_trial)) < norm:
+        unknowns = np.concatenate([x[cols_x], u[cols_u]])
+        if np.max(np.abs(step)) <= 1e-12 * (1.0 + np.max(np.abs(unknowns))):
+            return x, u, norm, True  # converged to round-off: the residual is as small as it gets
+        scale, merit = 1.0, float(r @ r)
+        for _ in range(30):  # backtracking on the squared residual (Armijo)
+            trial_x, trial_u = apply(x, u, scale * step)
+            r_trial = evaluate(trial_x, trial_u)[0]
+            if np.all(np.isfinite(r_trial)) and r_trial @ r_trial <= (1 - 1e-4 * scale) * merit:
                 break
             scale *= 0.5
-        z = trial
-    return best[1], best[0], False
-
-
-def _assign(model, x, u, z, unknown_states, unknown_inputs):
-    x, u = x.copy(), u.copy()
-    for value, name in zip(z, unknown_states):
-        x[model.state_index(name)] = value
-    for value, name in zip(z[len(unknown_states):], unknown_inputs):
-        u[model.input_names.index(name)] = value
-    return x, u
+        x, u = trial_x, trial_u
+    return best[1], best[2], best[0], False
 
 
 def trim_straight(model: Model, speed: float, tolerance: float = 1e-9, max_iterations: int = 60) -> Trim:
@@ -127,14 +136,110 @@ def trim_straight(model: Model, speed: float, tolerance: float = 1e-9, max_itera
     """
     unknown_states = [n for n in _STRAIGHT_UNKNOWNS if n in model.state_names]
     residuals = [n for n in _STRAIGHT_RESIDUALS if n in model.state_names]
-    function = _residual_function(model, unknown_states, ["drive_torque"], residuals)
-    x0 = model.rolling_state(speed)
-    u0 = np.zeros(len(model.input_names))
-    z0 = [x0[model.state_index(n)] for n in unknown_states] + [0.0]
-    z, norm, ok = _newton(function, z0, x0, u0, model.default_parameters, tolerance, max_iterations)
-    x, u = _assign(model, x0, u0, z, unknown_states, ["drive_torque"])
+    x, u, norm, ok = _newton(model, model.rolling_state(speed), np.zeros(len(model.input_names)),
+                             model.default_parameters, unknown_states, ["drive_torque"], residuals,
+                             tolerance, max_iterations)
     if not ok:
-        nearest = ", ".join(f"{n}={v:.4g}" for n, v in zip([*unknown_states, "drive_torque"], z))
+        nearest = ", ".join(f"{n}={x[model.state_index(n)]:.4g}" for n in unknown_states)
         raise TrimError(f"straight running at {speed} m/s: no equilibrium found, residual {norm:.3g} "
                         f"at the nearest point ({nearest}); check the parameter set's suspension preloads")
     return Trim(float(speed), x, u, float(norm), model.state_names, model.input_names)
+
+
+def _speed_rows(model) -> list[str]:
+    lags = [n for n in ("front_slip_lag", "rear_slip_lag") if n in model.state_names]
+    n_dof = (model.n_states - len(lags)) // 2
+    return list(model.state_names[n_dof:2 * n_dof]) + lags
+
+
+def trim(model: Model, speed: float, *, lean: float | None = None, radius: float | None = None,
+         lateral_acceleration: float | None = None, tolerance: float = 1e-9, max_iterations: int = 60,
+         steps: int | None = None) -> Trim:
+    """Straight running or a steady turn at ``speed``.
+
+    Give at most one of ``lean`` (rad, roll of the main frame, positive right),
+    ``radius`` (m, path radius of the main frame's reference point, positive
+    left) or ``lateral_acceleration`` (m/s^2, positive left).  The rider is
+    passive (``torso_torque = pelvis_force = 0``); the solve returns the steer
+    torque that holds the turn and the drive torque that holds the speed.
+
+    Parameters
+    ----------
+    model : Model
+    speed : float
+        Forward speed (m/s) of the main frame's reference point in the yaw frame.
+    steps : int, optional
+        Continuation steps from straight running (default: by the target's size).
+
+    Returns
+    -------
+    Trim
+
+    Raises
+    ------
+    TrimError
+        With the residual and the nearest point found.
+    """
+    targets = {k: v for k, v in (("lean", lean), ("radius", radius),
+                                 ("lateral_acceleration", lateral_acceleration)) if v is not None}
+    if len(targets) > 1:
+        raise TrimError(f"trim: give one of lean, radius, lateral_acceleration, not {sorted(targets)}")
+    straight = trim_straight(model, speed, tolerance, max_iterations)
+    if not targets:
+        return straight
+    (kind, target), = targets.items()
+    if kind == "radius" and (target == 0 or not np.isfinite(target)):
+        raise TrimError(f"trim: radius = {target!r} m: give a finite, non-zero radius (positive turns left)")
+    if kind != "lean" and speed <= 0:
+        raise TrimError(f"trim: {kind} at speed {speed} m/s: a turn needs a positive speed")
+    unknown_states = [n for n in _TURN_UNKNOWNS if n in model.state_names and n != "roll"]
+    i_roll, i_yaw = model.state_index("roll"), model.state_index("yaw_rate")
+    i_lat, i_fwd = model.state_index("lateral_velocity"), model.state_index("forward_velocity")
+    g = model.params["environment"]["gravity"]
+    state = {"x": straight.state.copy(), "u": straight.inputs.copy()}
+
+    def at_lean(lean_angle, n_steps=1):
+        """Newton on everything but the roll, continued from the last solution."""
+        start = state["x"][i_roll]
+        for k in range(1, n_steps + 1):
+            x = state["x"].copy()
+            x[i_roll] = lean_angle if k == n_steps else start + (lean_angle - start) * k / n_steps
+            x, u, norm, ok = _newton(model, x, state["u"], model.default_parameters, unknown_states,
+                                     ["steer_torque", "drive_torque"], _speed_rows(model), tolerance,
+                                     max_iterations)
+            if not ok:
+                nearest = ", ".join(f"{n}={x[model.state_index(n)]:.4g}" for n in ("roll", "steer", "yaw_rate"))
+                raise TrimError(
+                    f"steady turn at {speed} m/s, lean {x[i_roll]:.4g} rad: no equilibrium found, residual "
+                    f"{norm:.3g} at the nearest point ({nearest}, steer_torque="
+                    f"{u[model.input_names.index('steer_torque')]:.4g}); try a smaller target")
+            state.update(x=x, u=u, norm=norm)
+        return state["x"]
+
+    def measure(x):
+        if kind == "lateral_acceleration":
+            return x[i_yaw] * x[i_fwd]
+        return x[i_yaw] / np.hypot(x[i_fwd], x[i_lat])
+
+    if kind == "lean":
+        at_lean(target, steps or max(1, int(np.ceil(abs(target) / 0.15))))
+    else:
+        goal = target if kind == "lateral_acceleration" else 1.0 / target
+        accel = goal if kind == "lateral_acceleration" else goal * speed ** 2
+        guess = -np.arctan(accel / g) if g > 0 else 0.0
+        at_lean(guess, steps or max(1, int(np.ceil(abs(guess) / 0.15))))
+        lean_a, value_a = guess, measure(state["x"])
+        lean_b = guess * (goal / value_a) if value_a != 0 else guess + 0.01
+        for _ in range(30):  # secant on the lean
+            value_b = measure(at_lean(lean_b))
+            error = value_b - goal
+            if abs(error) <= 1e-10 * max(1.0, abs(goal)):
+                break
+            slope = (value_b - value_a) / (lean_b - lean_a)
+            lean_a, value_a = lean_b, value_b
+            lean_b = lean_b - error / slope
+        else:
+            raise TrimError(f"steady turn at {speed} m/s, {kind} = {target}: the lean search did not converge "
+                            f"(last {measure(state['x']):.6g}); the target may be beyond the machine's reach")
+    return Trim(float(speed), state["x"], state["u"], float(state.get("norm", straight.residual)),
+                model.state_names, model.input_names)

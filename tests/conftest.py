@@ -2,7 +2,7 @@ import os
 
 import pytest
 
-os.environ.setdefault("PTWCTL_CACHE", os.path.join(os.path.dirname(__file__), "..", "..", ".ptwctl-cache"))
+os.environ.setdefault("PTWCTL_CACHE", os.path.join(os.path.dirname(__file__), "..", ".ptwctl-cache"))
 
 from ptwctl.plant import ModelOptions, build_model  # noqa: E402
 

@@ -1,0 +1,224 @@
+"""Frequency responses and loop margins of named channels of a linear model.
+
+The evaluation is python-control's (``StateSpace.frequency_response`` and
+``control.stability_margins``); this module only selects the single-input
+single-output channel by signal name, fixes the units (Hz for frequency, dB
+and degrees for gain and phase) and says where a margin does not apply.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import control
+import numpy as np
+
+from ptwctl.errors import ParameterError
+
+__all__ = ["FrequencyResponse", "Margins", "frequency_response", "stability_margins",
+           "DEFAULT_FREQUENCY_RANGE_HZ", "DEFAULT_FREQUENCY_POINTS"]
+
+#: Default band (Hz): below the capsize/weave time scales of a motorcycle up to
+#: past wobble (typically 6..10 Hz) with a factor two of headroom.
+DEFAULT_FREQUENCY_RANGE_HZ = (0.1, 20.0)
+#: Default number of log-spaced points: ~170 per decade, fine enough that a
+#: lightly damped peak (zeta 0.05, half-power width 10 %) spans ~20 points.
+DEFAULT_FREQUENCY_POINTS = 400
+
+
+@dataclass
+class FrequencyResponse:
+    """Complex frequency response of one input-to-output channel.
+
+    Attributes
+    ----------
+    frequencies_hz : ndarray, shape (N,)
+        Hz, non-negative and strictly increasing.
+    response : ndarray of complex, shape (N,)
+        H(j 2 pi f), in output units per input unit.
+    input_name, output_name : str
+        The channel, as named in the system it came from.
+    """
+
+    frequencies_hz: np.ndarray
+    response: np.ndarray
+    input_name: str
+    output_name: str
+
+    @property
+    def angular_frequencies(self) -> np.ndarray:
+        """Angular frequencies 2 pi f (rad/s), shape (N,)."""
+        return 2 * np.pi * np.asarray(self.frequencies_hz)
+
+    @property
+    def magnitude(self) -> np.ndarray:
+        """|H| (output units per input unit), shape (N,)."""
+        return np.abs(self.response)
+
+    @property
+    def magnitude_db(self) -> np.ndarray:
+        """20 log10 |H| (dB), shape (N,)."""
+        with np.errstate(divide="ignore"):
+            return 20 * np.log10(self.magnitude)
+
+    @property
+    def phase_deg(self) -> np.ndarray:
+        """Phase of H (deg), shape (N,), unwrapped along frequency.
+
+        The first point is the principal value in (-180, 180]; later points
+        continue it without 360-degree jumps.
+        """
+        return np.degrees(np.unwrap(np.angle(self.response)))
+
+
+@dataclass
+class Margins:
+    """Classical margins of a loop transfer function L under unit negative feedback.
+
+    Each field is ``None`` where the margin does not apply: no gain margin
+    when the phase of L never crosses -180 degrees (or |L| = 0 there), no
+    phase margin when |L| never crosses 1.
+
+    Attributes
+    ----------
+    gain_margin_db : float or None
+        dB; -20 log10 |L| at the phase crossover (positive: the loop gain can
+        grow by this much before the closed loop loses stability there).
+    phase_margin_deg : float or None
+        deg; 180 + arg L at the gain crossover.
+    phase_crossover_hz : float or None
+        Hz; where arg L = -180 deg (the frequency of the gain margin).
+    gain_crossover_hz : float or None
+        Hz; where |L| = 1 (the frequency of the phase margin).
+    """
+
+    gain_margin_db: float | None
+    phase_margin_deg: float | None
+    phase_crossover_hz: float | None
+    gain_crossover_hz: float | None
+
+
+def _signal_index(labels, name: str, kind: str) -> int:
+    """Position of ``name`` among ``labels``; a ParameterError listing them otherwise."""
+    labels = list(labels)
+    if name not in labels:
+        raise ParameterError(f"{kind} {name!r}: not a signal of this system; {kind}s: {', '.join(labels)}")
+    return labels.index(name)
+
+
+def _channel(system, input_name: str | None, output_name: str | None):
+    """The SISO subsystem from ``input_name`` to ``output_name`` (both optional for a SISO system)."""
+    if input_name is None or output_name is None:
+        if system.ninputs == 1 and system.noutputs == 1:
+            return system
+        raise ParameterError(f"input_name and output_name: required for a system with "
+                             f"{system.ninputs} inputs and {system.noutputs} outputs; "
+                             f"inputs: {', '.join(system.input_labels)}; "
+                             f"outputs: {', '.join(system.output_labels)}")
+    row = _signal_index(system.output_labels, output_name, "output")
+    column = _signal_index(system.input_labels, input_name, "input")
+    return system[row, column]
+
+
+def frequency_response(system, input_name: str, output_name: str,
+                       frequencies_hz=None) -> FrequencyResponse:
+    """Frequency response of one named channel of a linear system.
+
+    Parameters
+    ----------
+    system : control.StateSpace
+        Any python-control LTI system with named signals
+        (``system.input_labels``, ``system.output_labels``).
+    input_name, output_name : str
+        The channel to evaluate.
+    frequencies_hz : array_like, shape (N,), optional
+        Hz, non-negative and strictly increasing; default
+        ``DEFAULT_FREQUENCY_POINTS`` log-spaced points over
+        ``DEFAULT_FREQUENCY_RANGE_HZ``.
+
+    Returns
+    -------
+    FrequencyResponse
+
+    Raises
+    ------
+    ParameterError
+        If a signal name is unknown (the message lists the valid names) or the
+        frequency grid is not a non-negative, strictly increasing 1-D array.
+    """
+    if frequencies_hz is None:
+        low, high = DEFAULT_FREQUENCY_RANGE_HZ
+        frequencies_hz = np.logspace(np.log10(low), np.log10(high), DEFAULT_FREQUENCY_POINTS)
+    frequencies_hz = np.asarray(frequencies_hz, dtype=float)
+    if (frequencies_hz.ndim != 1 or frequencies_hz.size == 0 or not np.all(np.isfinite(frequencies_hz))
+            or np.any(frequencies_hz < 0) or np.any(np.diff(frequencies_hz) <= 0)):
+        raise ParameterError("frequencies_hz: must be a non-empty 1-D array of finite, non-negative, "
+                             "strictly increasing frequencies in Hz")
+    channel = _channel(system, input_name, output_name)
+    # The method, not control.frequency_response: the latter reads a two-element
+    # list as frequency limits and drops discrete-time points above Nyquist.
+    data = channel.frequency_response(2 * np.pi * frequencies_hz, squeeze=False)
+    return FrequencyResponse(frequencies_hz, np.asarray(data.complex)[0, 0, :], input_name, output_name)
+
+
+def _finite_or_none(value) -> float | None:
+    """``float(value)``, or None for inf and NaN (python-control's 'does not apply')."""
+    value = float(value)
+    return value if np.isfinite(value) else None
+
+
+def stability_margins(loop, input_name: str | None = None, output_name: str | None = None,
+                      method: str = "best") -> Margins:
+    """Gain and phase margins of a channel read as a loop transfer function.
+
+    The channel L (input to output) is interpreted as an open loop closed by
+    unit negative feedback, u = -y; the margins are those of that loop. They
+    are meaningful only where this interpretation holds: for a plant channel,
+    L is the plant alone (a unit controller); to judge a design, pass the
+    loop with the controller in series.
+
+    Parameters
+    ----------
+    loop : FrequencyResponse or control.StateSpace
+        A computed response, or a python-control LTI system. With a response
+        the margins come from python-control's interpolation of the data and
+        only crossovers inside its frequency grid are found.
+    input_name, output_name : str, optional
+        The channel of a multi-input or multi-output system; not needed for a
+        SISO system. For a ``FrequencyResponse`` they must be omitted or match.
+    method : {"best", "poly", "frd"}
+        Passed to ``control.stability_margins`` for a system: "poly" solves for
+        the crossovers exactly from the transfer-function polynomials, "frd"
+        interpolates python-control's default frequency grid; for high-order
+        models a dense ``FrequencyResponse`` is often the better-conditioned input.
+
+    Returns
+    -------
+    Margins
+        ``None`` in a field where the margin does not apply.
+
+    Raises
+    ------
+    ParameterError
+        For unknown or missing signal names.
+    """
+    if isinstance(loop, FrequencyResponse):
+        for given, held, kind in ((input_name, loop.input_name, "input"),
+                                  (output_name, loop.output_name, "output")):
+            if given is not None and given != held:
+                raise ParameterError(f"{kind}_name {given!r}: this response is of {kind} {held!r}")
+        sysdata = (loop.magnitude, loop.phase_deg, loop.angular_frequencies)
+        margins = control.stability_margins(sysdata)
+    else:
+        margins = control.stability_margins(_channel(loop, input_name, output_name), method=method)
+    gain_margin, phase_margin, _, phase_crossover_rad_s, gain_crossover_rad_s, _ = margins
+    # python-control reports "does not apply" as inf (margin) and NaN (frequency).
+    gain_margin_db = None
+    if np.isfinite(gain_margin) and gain_margin > 0:
+        gain_margin_db = float(20 * np.log10(gain_margin))
+    phase_margin_deg = _finite_or_none(phase_margin)
+    phase_crossover_hz = _finite_or_none(phase_crossover_rad_s / (2 * np.pi))
+    gain_crossover_hz = _finite_or_none(gain_crossover_rad_s / (2 * np.pi))
+    return Margins(gain_margin_db, phase_margin_deg,
+                   phase_crossover_hz if gain_margin_db is not None else None,
+                   gain_crossover_hz if phase_margin_deg is not None else None)

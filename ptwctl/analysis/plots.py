@@ -1,0 +1,267 @@
+"""Figures of the linear analysis: eigenvalues over speed, root locus, Bode, mode shapes.
+
+Compute first (``ModalSweep``, ``FrequencyResponse``), plot second: every
+function draws into the axes it is given (a new figure only when none is),
+returns the artists it drew and never calls ``plt.show()``. A mode keeps one
+colour in every figure: the default colour cycle indexed by the mode's row in
+the sweep, whichever subset is drawn.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ptwctl.errors import ParameterError
+
+from .frequency import FrequencyResponse
+from .modes import ModalSweep
+
+__all__ = ["plot_eigenvalues", "plot_root_locus", "plot_bode", "plot_mode_shape",
+           "STABLE_REGION_KEY", "mode_colour"]
+
+#: Key of the stable-half-plane shading in the dict that ``plot_eigenvalues`` returns.
+STABLE_REGION_KEY = "stable region"
+#: Markers that tell modes apart in the root locus, where colour encodes speed.
+_MARKERS = ("o", "s", "^", "D", "v", "P", "X", "*")
+
+
+def mode_colour(sweep: ModalSweep, name: str) -> str:
+    """Colour of a mode: matplotlib's default cycle at the mode's row in ``sweep``."""
+    import matplotlib.pyplot as plt
+    cycle = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    return cycle[sweep.index(name) % len(cycle)]
+
+
+def _mode_names(sweep: ModalSweep, modes) -> tuple:
+    """The requested mode names (all by default), checked against the sweep."""
+    names = sweep.names if modes is None else tuple(modes)
+    for name in names:
+        sweep.index(name)  # KeyError naming the mode and listing the sweep's modes
+    return names
+
+
+def plot_eigenvalues(sweep: ModalSweep, axes=None, modes=None, show_stable_region: bool = True) -> dict:
+    """Real part and frequency of each mode against speed, in two panels.
+
+    Parameters
+    ----------
+    sweep : ModalSweep
+    axes : sequence of two matplotlib Axes, optional
+        (real-part panel, frequency panel); a new two-row figure when omitted.
+    modes : sequence of str, optional
+        Names of the modes to draw; all of the sweep's by default.
+    show_stable_region : bool
+        Shade Re < 0 in the real-part panel, over the y range visible when drawn.
+
+    Returns
+    -------
+    dict
+        ``{mode name: [real-part Line2D, frequency Line2D]}``, and under
+        ``STABLE_REGION_KEY`` the shading (a Polygon) if drawn. NaN entries of
+        the sweep (absent modes) appear as gaps in the lines.
+
+    Raises
+    ------
+    KeyError
+        If a name in ``modes`` is not in the sweep.
+    """
+    names = _mode_names(sweep, modes)
+    if axes is None:
+        import matplotlib.pyplot as plt
+        _, axes = plt.subplots(2, 1, sharex=True, figsize=(7, 6))
+    real_ax, frequency_ax = axes
+    artists = {}
+    for name in names:
+        row, colour = sweep.index(name), mode_colour(sweep, name)
+        real_line, = real_ax.plot(sweep.speeds, sweep.real[row], color=colour, label=name)
+        frequency_line, = frequency_ax.plot(sweep.speeds, sweep.frequency_hz[row], color=colour, label=name)
+        artists[name] = [real_line, frequency_line]
+    real_ax.axhline(0.0, color="k", linewidth=0.8)
+    if show_stable_region:
+        bottom, top = real_ax.get_ylim()
+        artists[STABLE_REGION_KEY] = real_ax.axhspan(min(bottom, 0.0), 0.0, color="tab:green", alpha=0.12,
+                                                     zorder=0, label="_stable region")
+        real_ax.set_ylim(bottom, top)
+    real_ax.set_ylabel("real part [1/s]")
+    frequency_ax.set_ylabel("frequency [Hz]")
+    frequency_ax.set_xlabel("speed [m/s]")
+    for ax in (real_ax, frequency_ax):
+        ax.grid(True, alpha=0.3)
+    real_ax.legend(handles=[artists[name][0] for name in names])
+    return artists
+
+
+def plot_root_locus(sweep: ModalSweep, ax=None, modes=None, show_colorbar: bool = True) -> dict:
+    """Eigenvalues in the complex plane, each point coloured by its speed.
+
+    Both members of every complex pair are drawn (the sweep stores Im >= 0;
+    the conjugate is added where Im != 0). Modes are told apart by marker.
+
+    Parameters
+    ----------
+    sweep : ModalSweep
+    ax : matplotlib Axes, optional
+        A new figure when omitted.
+    modes : sequence of str, optional
+        Names of the modes to draw; all of the sweep's by default.
+    show_colorbar : bool
+        Add a colorbar labelled "speed [m/s]" (it is then the ``colorbar``
+        attribute of every returned scatter).
+
+    Returns
+    -------
+    dict
+        ``{mode name: PathCollection}``; offsets are (Re [1/s], Im [rad/s]),
+        the colour array is the speed (m/s) of each point: first the stored
+        eigenvalues at their speeds (absent ones skipped), then the conjugates.
+
+    Raises
+    ------
+    KeyError
+        If a name in ``modes`` is not in the sweep.
+    """
+    from matplotlib.colors import Normalize
+    names = _mode_names(sweep, modes)
+    if ax is None:
+        import matplotlib.pyplot as plt
+        _, ax = plt.subplots(figsize=(7, 5))
+    norm = Normalize(np.min(sweep.speeds), np.max(sweep.speeds))
+    scatters = {}
+    for name in names:
+        row = sweep.index(name)
+        values = sweep.eigenvalues[row]
+        present = np.isfinite(values)
+        pair = present & (values.imag != 0)
+        points = np.concatenate([values[present], np.conj(values[pair])])
+        speeds = np.concatenate([sweep.speeds[present], sweep.speeds[pair]])
+        scatters[name] = ax.scatter(points.real, points.imag, c=speeds, cmap="viridis", norm=norm,
+                                    marker=_MARKERS[row % len(_MARKERS)], s=18, label=name)
+    ax.axvline(0.0, color="k", linewidth=0.8)
+    ax.axhline(0.0, color="k", linewidth=0.5, alpha=0.5)
+    ax.set_xlabel("real part [1/s]")
+    ax.set_ylabel("imaginary part [rad/s]")
+    ax.grid(True, alpha=0.3)
+    if scatters:
+        legend = ax.legend()
+        for handle in legend.legend_handles:
+            handle.set_facecolor("0.4")  # markers name the modes; colour is speed, not mode
+        if show_colorbar:
+            colorbar = ax.figure.colorbar(next(iter(scatters.values())), ax=ax, label="speed [m/s]")
+            for scatter in scatters.values():
+                scatter.colorbar = colorbar
+    return scatters
+
+
+def plot_bode(response: FrequencyResponse, axes=None, label: str | None = None) -> tuple:
+    """Magnitude (dB) and phase (deg) against frequency (Hz, log axis).
+
+    Calling again with the same ``axes`` overlays another response (e.g. the
+    full and the reduced model); the legend lists every labelled line.
+
+    Parameters
+    ----------
+    response : FrequencyResponse
+    axes : sequence of two matplotlib Axes, optional
+        (magnitude panel, phase panel); a new two-row figure when omitted.
+    label : str, optional
+        Legend entry; default ``"<input> -> <output>"``.
+
+    Returns
+    -------
+    tuple of matplotlib.lines.Line2D
+        (magnitude line, phase line).
+    """
+    if axes is None:
+        import matplotlib.pyplot as plt
+        _, axes = plt.subplots(2, 1, sharex=True, figsize=(7, 5))
+    magnitude_ax, phase_ax = axes
+    label = f"{response.input_name} -> {response.output_name}" if label is None else label
+    magnitude_line, = magnitude_ax.semilogx(response.frequencies_hz, response.magnitude_db, label=label)
+    phase_line, = phase_ax.semilogx(response.frequencies_hz, response.phase_deg, label=label,
+                                    color=magnitude_line.get_color())
+    magnitude_ax.set_ylabel("magnitude [dB]")
+    phase_ax.set_ylabel("phase [deg]")
+    phase_ax.set_xlabel("frequency [Hz]")
+    for ax in (magnitude_ax, phase_ax):
+        ax.grid(True, which="both", alpha=0.3)
+    magnitude_ax.legend()
+    return magnitude_line, phase_line
+
+
+def plot_mode_shape(sweep: ModalSweep, mode: str, speed: float, ax=None, states=None,
+                    threshold: float = 0.05) -> dict:
+    """Phasor (compass) diagram of a mode shape at the sweep speed nearest ``speed``.
+
+    Each drawn state is an arrow from the origin to its complex component
+    (length |component|, angle its phase relative to the largest component,
+    which the sweep makes real and positive), labelled with the state name.
+    Components of states of different units (angles and rates) are compared
+    as the eigenvector holds them; pass ``states`` to draw like with like.
+
+    Parameters
+    ----------
+    sweep : ModalSweep
+    mode : str
+        Name of the mode.
+    speed : float
+        m/s; the nearest speed of the sweep is used (it is in the title).
+    ax : matplotlib Axes, optional
+        Polar axes (angle = phase, radius = magnitude) or Cartesian axes
+        (Re, Im; set to equal aspect); new polar axes when omitted.
+    states : sequence of str, optional
+        States to draw; by default those with
+        ``|component| >= threshold * max |component|``.
+    threshold : float
+        Fraction (1) of the largest component below which a state is left out.
+
+    Returns
+    -------
+    dict
+        ``{state name: (arrow Annotation, label Annotation)}``; the arrow's
+        ``xy`` is its tip, (phase [rad], |component|) on polar axes and
+        (Re, Im) on Cartesian axes.
+
+    Raises
+    ------
+    KeyError
+        If ``mode`` is not in the sweep.
+    ParameterError
+        If the mode is absent at that speed or a name in ``states`` is unknown.
+    """
+    row = sweep.index(mode)
+    column = int(np.argmin(np.abs(np.asarray(sweep.speeds) - speed)))
+    shape = sweep.shapes[row, column]
+    if not np.all(np.isfinite(shape)):
+        raise ParameterError(f"speed {speed!r} m/s: mode {mode!r} is absent at the nearest sweep speed "
+                             f"{sweep.speeds[column]:g} m/s; pick a speed where it exists")
+    if states is None:
+        magnitudes = np.abs(shape)
+        states = [name for name, size in zip(sweep.state_names, magnitudes) if size >= threshold * magnitudes.max()]
+    for name in states:
+        if name not in sweep.state_names:
+            raise ParameterError(f"state {name!r}: not in this sweep; states: {', '.join(sweep.state_names)}")
+    if ax is None:
+        import matplotlib.pyplot as plt
+        _, ax = plt.subplots(figsize=(5, 5), subplot_kw={"projection": "polar"})
+    polar = ax.name == "polar"
+    colour = mode_colour(sweep, mode)
+    components = {name: shape[sweep.state_names.index(name)] for name in states}
+    drawn = {}
+    for name, component in components.items():
+        tip = (np.angle(component), np.abs(component)) if polar else (component.real, component.imag)
+        arrow = ax.annotate("", xy=tip, xytext=(0.0, 0.0), arrowprops={"arrowstyle": "->", "color": colour})
+        label = ax.annotate(name, xy=tip, xytext=(3, 3), textcoords="offset points", fontsize=8)
+        drawn[name] = (arrow, label)
+    reach = 1.15 * max((np.abs(component) for component in components.values()), default=1.0)
+    if polar:
+        ax.set_ylim(0.0, reach)
+    else:
+        ax.set_xlim(-reach, reach)
+        ax.set_ylim(-reach, reach)
+        ax.set_aspect("equal")
+        ax.axhline(0.0, color="k", linewidth=0.5)
+        ax.axvline(0.0, color="k", linewidth=0.5)
+    eigenvalue = sweep.eigenvalues[row, column]
+    ax.set_title(f"{mode} at {sweep.speeds[column]:.2f} m/s: "
+                 f"{eigenvalue.real:.3g} ± {abs(eigenvalue.imag):.3g}j 1/s")
+    return drawn

@@ -1,0 +1,64 @@
+"""Exact linearisation of the full model at a trim, as a named ``control.StateSpace``.
+
+``A = df/dx``, ``B = df/du``, ``C = dg/dx``, ``D = dg/du`` from casadi's
+algorithmic differentiation of the symbolic right-hand side ``f`` and outputs
+``g`` (no finite differences).  The states, inputs and outputs carry the
+model's names, so python-control's ``frequency_response``, ``lqr``,
+``interconnect`` and friends work on the result directly.
+"""
+
+from __future__ import annotations
+
+import control
+import numpy as np
+
+from ..errors import ParameterError
+from .model import Model
+from .trim import Trim
+
+__all__ = ["linearize"]
+
+
+def linearize(model: Model, trim: Trim, outputs: list[str] | tuple[str, ...] | None = None,
+              states: list[str] | tuple[str, ...] | None = None) -> control.StateSpace:
+    """The linear model about ``trim``.
+
+    Parameters
+    ----------
+    model : Model
+    trim : Trim
+        The operating point (``trim(model, speed, ...)``).
+    outputs : sequence of str, optional
+        Output names to keep (default: every state and output of the model).
+    states : sequence of str, optional
+        Keep only these states (a truncation: the rows and columns of the
+        others are dropped).  Use it for subsystems that are exactly separable,
+        e.g. the lateral states at straight running.
+
+    Returns
+    -------
+    control.StateSpace
+        Continuous time; state, input and output labels are the model's names.
+        The operating point is in ``sys.trim`` (the Trim), for reference.
+    """
+    p = model.default_parameters
+    _, a, b = (np.array(m) for m in model.state_jacobians()(trim.state, trim.inputs, p))
+    _, c, d = (np.array(m) for m in model.output_jacobians()(trim.state, trim.inputs, p))
+    state_names = list(model.state_names)
+    output_names = list(model.output_names)
+    if outputs is not None:
+        missing = [n for n in outputs if n not in output_names]
+        if missing:
+            raise ParameterError(f"outputs {missing}: not outputs of this model; outputs: {', '.join(output_names)}")
+        rows = [output_names.index(n) for n in outputs]
+        c, d, output_names = c[rows], d[rows], list(outputs)
+    if states is not None:
+        missing = [n for n in states if n not in state_names]
+        if missing:
+            raise ParameterError(f"states {missing}: not states of this model; states: {', '.join(state_names)}")
+        keep = [state_names.index(n) for n in states]
+        a, b, c, state_names = a[np.ix_(keep, keep)], b[keep], c[:, keep], list(states)
+    system = control.ss(a, b, c, d, states=state_names, inputs=list(model.input_names),
+                        outputs=output_names, name=f"{model.params.name}@{trim.speed:g}mps")
+    system.trim = trim
+    return system
