@@ -61,8 +61,10 @@ def build_parser() -> argparse.ArgumentParser:
     check.add_argument("file", metavar="FILE", help="TOML parameter file")
     check.set_defaults(handler=_params_check)
 
+    from .analysis.cli import add_analysis_commands
     from .plant.cli import add_plant_commands
     add_plant_commands(commands)
+    add_analysis_commands(commands)
     return parser
 
 

@@ -94,7 +94,7 @@ FREQUENCY_CLOSED_FORM_RTOL = 1e-12
 MARGIN_POLY_RTOL = 1e-10
 # Margins from a FrequencyResponse: python-control interpolates the data with a
 # cubic spline, error ~ (d ln w)**4 = (ln(1000)/399)**4 ~ 1e-7 relative to |H|
-# on the test grid (400 points over three decades). Observed: 1e-7 dB, 7e-7 deg
+# on the test grid (400 points over three decades). Observed: 9e-8 dB, 8e-7 deg
 # and 5e-9 relative in frequency; the bounds below leave about a factor 10.
 MARGIN_FROM_DATA_ATOL_DB = 1e-6
 MARGIN_FROM_DATA_ATOL_DEG = 1e-5

@@ -16,14 +16,17 @@ import numpy as np
 from ptwctl.errors import ParameterError
 
 __all__ = ["FrequencyResponse", "Margins", "frequency_response", "stability_margins",
-           "DEFAULT_FREQUENCY_RANGE_HZ", "DEFAULT_FREQUENCY_POINTS"]
+           "DEFAULT_FREQUENCY_RANGE_HZ", "DEFAULT_FREQUENCY_POINTS", "DEFAULT_MIN_CROSSOVER_HZ"]
 
 #: Default band (Hz): below the capsize/weave time scales of a motorcycle up to
 #: past wobble (typically 6..10 Hz) with a factor two of headroom.
 DEFAULT_FREQUENCY_RANGE_HZ = (0.1, 20.0)
 #: Default number of log-spaced points: ~170 per decade, fine enough that a
-#: lightly damped peak (zeta 0.05, half-power width 10 %) spans ~20 points.
+#: lightly damped peak (zeta 0.05, half-power width 10 %) spans ~8 points.
 DEFAULT_FREQUENCY_POINTS = 400
+#: Crossovers of a system below this (Hz) are static gain, not margins: five
+#: decades under the 0.1 Hz bottom of the default band, yet above numerical zero.
+DEFAULT_MIN_CROSSOVER_HZ = 1e-6
 
 
 @dataclass
@@ -168,7 +171,7 @@ def _finite_or_none(value) -> float | None:
 
 
 def stability_margins(loop, input_name: str | None = None, output_name: str | None = None,
-                      method: str = "best") -> Margins:
+                      min_frequency_hz: float = DEFAULT_MIN_CROSSOVER_HZ) -> Margins:
     """Gain and phase margins of a channel read as a loop transfer function.
 
     The channel L (input to output) is interpreted as an open loop closed by
@@ -180,17 +183,19 @@ def stability_margins(loop, input_name: str | None = None, output_name: str | No
     Parameters
     ----------
     loop : FrequencyResponse or control.StateSpace
-        A computed response, or a python-control LTI system. With a response
-        the margins come from python-control's interpolation of the data and
-        only crossovers inside its frequency grid are found.
+        A computed response, or a python-control LTI system. For a system the
+        crossovers are the exact roots of python-control's transfer-function
+        polynomials; for a response they come from python-control's spline
+        interpolation of the data, and only crossovers inside its grid are found.
     input_name, output_name : str, optional
         The channel of a multi-input or multi-output system; not needed for a
         SISO system. For a ``FrequencyResponse`` they must be omitted or match.
-    method : {"best", "poly", "frd"}
-        Passed to ``control.stability_margins`` for a system: "poly" solves for
-        the crossovers exactly from the transfer-function polynomials, "frd"
-        interpolates python-control's default frequency grid; for high-order
-        models a dense ``FrequencyResponse`` is often the better-conditioned input.
+    min_frequency_hz : float
+        Hz; for a system, crossovers below this are taken as static gain and
+        not reported (python-control's ``epsw``). The transfer function of a
+        high-order model keeps near-cancelling pole/zero pairs at the origin
+        (the integrators of yaw and position) that otherwise show up as
+        spurious crossovers at ~1e-15 rad/s.
 
     Returns
     -------
@@ -210,7 +215,8 @@ def stability_margins(loop, input_name: str | None = None, output_name: str | No
         sysdata = (loop.magnitude, loop.phase_deg, loop.angular_frequencies)
         margins = control.stability_margins(sysdata)
     else:
-        margins = control.stability_margins(_channel(loop, input_name, output_name), method=method)
+        margins = control.stability_margins(_channel(loop, input_name, output_name),
+                                            epsw=2 * np.pi * min_frequency_hz)
     gain_margin, phase_margin, _, phase_crossover_rad_s, gain_crossover_rad_s, _ = margins
     # python-control reports "does not apply" as inf (margin) and NaN (frequency).
     gain_margin_db = None

@@ -9,7 +9,9 @@ the sweep, whichever subset is drawn.
 
 from __future__ import annotations
 
+import matplotlib
 import numpy as np
+from matplotlib.colors import Normalize
 
 from ptwctl.errors import ParameterError
 
@@ -26,10 +28,14 @@ _MARKERS = ("o", "s", "^", "D", "v", "P", "X", "*")
 
 
 def mode_colour(sweep: ModalSweep, name: str) -> str:
-    """Colour of a mode: matplotlib's default cycle at the mode's row in ``sweep``."""
-    import matplotlib.pyplot as plt
-    cycle = plt.rcParams["axes.prop_cycle"].by_key()["color"]
-    return cycle[sweep.index(name) % len(cycle)]
+    """Colour of a mode: matplotlib's default cycle at the mode's row in ``sweep``, then the
+    ``tab20b`` map for rows past the cycle, so up to 30 modes get distinct colours."""
+    cycle = matplotlib.rcParams["axes.prop_cycle"].by_key()["color"]
+    row = sweep.index(name)
+    if row < len(cycle):
+        return cycle[row]
+    extra = matplotlib.colormaps["tab20b"]
+    return matplotlib.colors.to_hex(extra((row - len(cycle)) % extra.N))
 
 
 def _mode_names(sweep: ModalSweep, modes) -> tuple:
@@ -38,6 +44,13 @@ def _mode_names(sweep: ModalSweep, modes) -> tuple:
     for name in names:
         sweep.index(name)  # KeyError naming the mode and listing the sweep's modes
     return names
+
+
+def _new_axes(rows: int, figsize: tuple, projection: str | None = None):
+    """Axes of a new figure: an array of ``rows`` stacked panels, or one Axes for ``rows == 1``."""
+    import matplotlib.pyplot as plt
+    _, axes = plt.subplots(rows, 1, sharex=rows > 1, figsize=figsize, subplot_kw={"projection": projection})
+    return axes
 
 
 def plot_eigenvalues(sweep: ModalSweep, axes=None, modes=None, show_stable_region: bool = True) -> dict:
@@ -57,8 +70,8 @@ def plot_eigenvalues(sweep: ModalSweep, axes=None, modes=None, show_stable_regio
     -------
     dict
         ``{mode name: [real-part Line2D, frequency Line2D]}``, and under
-        ``STABLE_REGION_KEY`` the shading (a Polygon) if drawn. NaN entries of
-        the sweep (absent modes) appear as gaps in the lines.
+        ``STABLE_REGION_KEY`` the shading (a Rectangle) if drawn. NaN entries of
+        the sweep (absent modes; NaN in either part) are gaps in both lines.
 
     Raises
     ------
@@ -66,15 +79,15 @@ def plot_eigenvalues(sweep: ModalSweep, axes=None, modes=None, show_stable_regio
         If a name in ``modes`` is not in the sweep.
     """
     names = _mode_names(sweep, modes)
-    if axes is None:
-        import matplotlib.pyplot as plt
-        _, axes = plt.subplots(2, 1, sharex=True, figsize=(7, 6))
-    real_ax, frequency_ax = axes
+    real_ax, frequency_ax = _new_axes(2, (7, 6)) if axes is None else axes
     artists = {}
     for name in names:
         row, colour = sweep.index(name), mode_colour(sweep, name)
-        real_line, = real_ax.plot(sweep.speeds, sweep.real[row], color=colour, label=name)
-        frequency_line, = frequency_ax.plot(sweep.speeds, sweep.frequency_hz[row], color=colour, label=name)
+        absent = ~np.isfinite(sweep.eigenvalues[row])  # NaN in either part: a gap in both panels
+        real_part = np.where(absent, np.nan, sweep.real[row])
+        frequency = np.where(absent, np.nan, sweep.frequency_hz[row])
+        real_line, = real_ax.plot(sweep.speeds, real_part, color=colour, label=name)
+        frequency_line, = frequency_ax.plot(sweep.speeds, frequency, color=colour, label=name)
         artists[name] = [real_line, frequency_line]
     real_ax.axhline(0.0, color="k", linewidth=0.8)
     if show_stable_region:
@@ -82,9 +95,8 @@ def plot_eigenvalues(sweep: ModalSweep, axes=None, modes=None, show_stable_regio
         artists[STABLE_REGION_KEY] = real_ax.axhspan(min(bottom, 0.0), 0.0, color="tab:green", alpha=0.12,
                                                      zorder=0, label="_stable region")
         real_ax.set_ylim(bottom, top)
-    real_ax.set_ylabel("real part [1/s]")
-    frequency_ax.set_ylabel("frequency [Hz]")
-    frequency_ax.set_xlabel("speed [m/s]")
+    real_ax.set(ylabel="real part [1/s]")
+    frequency_ax.set(ylabel="frequency [Hz]", xlabel="speed [m/s]")
     for ax in (real_ax, frequency_ax):
         ax.grid(True, alpha=0.3)
     real_ax.legend(handles=[artists[name][0] for name in names])
@@ -118,18 +130,14 @@ def plot_root_locus(sweep: ModalSweep, ax=None, modes=None, show_colorbar: bool 
     Raises
     ------
     KeyError
-        If a name in ``modes`` is not in the sweep.
+        As ``plot_eigenvalues``.
     """
-    from matplotlib.colors import Normalize
     names = _mode_names(sweep, modes)
-    if ax is None:
-        import matplotlib.pyplot as plt
-        _, ax = plt.subplots(figsize=(7, 5))
+    ax = _new_axes(1, (7, 5)) if ax is None else ax
     norm = Normalize(np.min(sweep.speeds), np.max(sweep.speeds))
     scatters = {}
     for name in names:
-        row = sweep.index(name)
-        values = sweep.eigenvalues[row]
+        row, values = sweep.index(name), sweep.eigenvalues[sweep.index(name)]
         present = np.isfinite(values)
         pair = present & (values.imag != 0)
         points = np.concatenate([values[present], np.conj(values[pair])])
@@ -138,8 +146,7 @@ def plot_root_locus(sweep: ModalSweep, ax=None, modes=None, show_colorbar: bool 
                                     marker=_MARKERS[row % len(_MARKERS)], s=18, label=name)
     ax.axvline(0.0, color="k", linewidth=0.8)
     ax.axhline(0.0, color="k", linewidth=0.5, alpha=0.5)
-    ax.set_xlabel("real part [1/s]")
-    ax.set_ylabel("imaginary part [rad/s]")
+    ax.set(xlabel="real part [1/s]", ylabel="imaginary part [rad/s]")
     ax.grid(True, alpha=0.3)
     if scatters:
         legend = ax.legend()
@@ -171,17 +178,13 @@ def plot_bode(response: FrequencyResponse, axes=None, label: str | None = None) 
     tuple of matplotlib.lines.Line2D
         (magnitude line, phase line).
     """
-    if axes is None:
-        import matplotlib.pyplot as plt
-        _, axes = plt.subplots(2, 1, sharex=True, figsize=(7, 5))
-    magnitude_ax, phase_ax = axes
+    magnitude_ax, phase_ax = _new_axes(2, (7, 5)) if axes is None else axes
     label = f"{response.input_name} -> {response.output_name}" if label is None else label
     magnitude_line, = magnitude_ax.semilogx(response.frequencies_hz, response.magnitude_db, label=label)
     phase_line, = phase_ax.semilogx(response.frequencies_hz, response.phase_deg, label=label,
                                     color=magnitude_line.get_color())
-    magnitude_ax.set_ylabel("magnitude [dB]")
-    phase_ax.set_ylabel("phase [deg]")
-    phase_ax.set_xlabel("frequency [Hz]")
+    magnitude_ax.set(ylabel="magnitude [dB]")
+    phase_ax.set(ylabel="phase [deg]", xlabel="frequency [Hz]")
     for ax in (magnitude_ax, phase_ax):
         ax.grid(True, which="both", alpha=0.3)
     magnitude_ax.legend()
@@ -240,9 +243,7 @@ def plot_mode_shape(sweep: ModalSweep, mode: str, speed: float, ax=None, states=
     for name in states:
         if name not in sweep.state_names:
             raise ParameterError(f"state {name!r}: not in this sweep; states: {', '.join(sweep.state_names)}")
-    if ax is None:
-        import matplotlib.pyplot as plt
-        _, ax = plt.subplots(figsize=(5, 5), subplot_kw={"projection": "polar"})
+    ax = _new_axes(1, (5, 5), projection="polar") if ax is None else ax
     polar = ax.name == "polar"
     colour = mode_colour(sweep, mode)
     components = {name: shape[sweep.state_names.index(name)] for name in states}
@@ -256,12 +257,9 @@ def plot_mode_shape(sweep: ModalSweep, mode: str, speed: float, ax=None, states=
     if polar:
         ax.set_ylim(0.0, reach)
     else:
-        ax.set_xlim(-reach, reach)
-        ax.set_ylim(-reach, reach)
-        ax.set_aspect("equal")
-        ax.axhline(0.0, color="k", linewidth=0.5)
-        ax.axvline(0.0, color="k", linewidth=0.5)
+        ax.set(xlim=(-reach, reach), ylim=(-reach, reach), aspect="equal", xlabel="real part", ylabel="imaginary part")
+        ax.grid(True, alpha=0.3)
     eigenvalue = sweep.eigenvalues[row, column]
-    ax.set_title(f"{mode} at {sweep.speeds[column]:.2f} m/s: "
-                 f"{eigenvalue.real:.3g} ± {abs(eigenvalue.imag):.3g}j 1/s")
+    oscillation = f" ± {abs(eigenvalue.imag):.3g}j" if eigenvalue.imag else ""
+    ax.set_title(f"{mode} at {sweep.speeds[column]:.2f} m/s: {eigenvalue.real:.3g}{oscillation} 1/s")
     return drawn

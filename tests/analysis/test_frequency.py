@@ -50,6 +50,13 @@ def test_phase_is_unwrapped_past_minus_180():
     np.testing.assert_allclose(response.phase_deg, -3 * np.degrees(np.arctan(omega)), rtol=FREQUENCY_CLOSED_FORM_RTOL)
 
 
+def test_two_frequencies_are_two_points_not_limits():
+    # control.frequency_response would read a two-element list as (low, high) limits.
+    response = frequency_response(_siso([1], [1, 1]), "u", "y", [0.1, 1.0])
+    np.testing.assert_array_equal(response.frequencies_hz, [0.1, 1.0])
+    assert response.response.shape == (2,)
+
+
 def test_default_grid():
     response = frequency_response(_siso([1], [1, 1]), "u", "y")
     assert response.frequencies_hz.shape == response.response.shape == (DEFAULT_FREQUENCY_POINTS,)
@@ -137,6 +144,12 @@ def test_margins_that_do_not_apply():
     assert stability_margins(_siso([0.5], [1, 1])) == stability_margins(
         frequency_response(_siso([0.5], [1, 1]), "u", "y"))
     assert all(value is None for value in vars(stability_margins(_siso([0.5], [1, 1]))).values())
+
+
+def test_crossovers_below_the_floor_are_static_gain():
+    # 10/(s+1) crosses |L| = 1 at sqrt(99)/(2 pi) = 1.58 Hz: reported above a 1 Hz floor, not above 2 Hz.
+    assert stability_margins(_siso([10], [1, 1]), min_frequency_hz=1.0).phase_margin_deg is not None
+    assert stability_margins(_siso([10], [1, 1]), min_frequency_hz=2.0).phase_margin_deg is None
 
 
 def test_margins_of_a_named_channel(two_by_two):
