@@ -119,3 +119,23 @@ WHIPPLE_CRITICAL_SPEED_ATOL = 1e-3
 # correction ignores the rider's passive lean, gyroscopic and tyre-slip terms
 # (each ~0.1 deg at 6 m/s^2); the issue asks 0.5 deg.
 STEADY_TURN_LEAN_ATOL_DEG = 0.5
+# --- reduced plant (ptwctl.plant.reduce) -------------------------------------
+# Retained eigenvalues: exact by construction (a similarity transform of the
+# retained modal block), so round-off of an eigen-decomposition of a 14x14
+# matrix with entries up to 1e4; the issue asks 2 %.
+REDUCED_EIGENVALUE_RTOL = 2e-2
+# Frequency-response error of the reduced plant over 0.1-10 Hz: the issue's
+# 1 dB and 5 deg (measured: <= 0.04 dB and 0.3 deg, removing the frame twist).
+REDUCED_RESPONSE_DB = 1.0
+REDUCED_RESPONSE_DEG = 5.0
+# Interpolated plant (2.5 m/s grid) vs the plant computed at that speed:
+# linear interpolation of matrix entries that vary like v and 1/v leaves
+# ~5e-4 relative at mid-interval; the issue asks 1 %.  Eigenvalues near zero
+# (capsize near its critical speed) are compared against a floor of 1 1/s.
+INTERPOLATED_EIGENVALUE_RTOL = 1e-2
+INTERPOLATION_FLOOR = 1.0
+# Path errors on a circle of curvature 1/2000 m at 20 m/s: the trimmed turn's
+# deviations (lean 0.012 rad) enter the linear rows with an O(lean) relative
+# linearisation error (the steady-turn torque-lean relation bends by 8 % at
+# 0.05 rad: MF camber thrust), so ~1e-3 of v*kappa; 1e-2 leaves margin.
+PATH_RATE_RTOL = 1e-2

@@ -1,4 +1,4 @@
-"""Command-line commands of the analysis stage: ``ptwctl trim``, ``ptwctl eig``, ``ptwctl bode``."""
+"""Command-line commands of the analysis stage: ``ptwctl trim``, ``eig``, ``bode`` and ``reduce``."""
 
 from __future__ import annotations
 
@@ -143,13 +143,43 @@ def run_bode(args) -> int:
     return 0
 
 
-def _save(draw, path, panels, title):
+def run_reduce(args) -> int:
+    """``ptwctl reduce``: the reduced control plant at a speed, its states and its error."""
+    from ..plant.reduce import lateral_subsystem, reduced_plant
+    from ..plant.reduction_report import reduction_report
+    from .frequency import frequency_response
+    model = _model(args)
+    full = lateral_subsystem(model, args.speed)
+    plant = reduced_plant(model, args.speed, method=args.method)
+    report = reduction_report(full, plant)
+    dynamic = sum(1 for n in plant.state_labels if n not in ("lateral_error", "heading_error"))
+    print(f"# {model.params.name} at {args.speed:g} m/s, method {args.method}: {dynamic} states "
+          f"and 2 path errors (the full lateral subsystem has {full.nstates} states)")
+    print("states:  " + ", ".join(plant.state_labels))
+    print("inputs:  " + ", ".join(plant.input_labels))
+    print("outputs: " + ", ".join(plant.output_labels))
+    if hasattr(plant, "removed_eigenvalues"):
+        print("removed: " + ", ".join(f"{v.real:.3f}{v.imag:+.3f}j" for v in plant.removed_eigenvalues))
+    print(report.summary())
+    if args.plot:
+        def draw(axes):
+            from .plots import plot_bode
+            for column, output in enumerate(("roll_rate", "yaw_rate")):
+                for system, label in ((full, "full lateral"), (plant, "reduced")):
+                    plot_bode(frequency_response(system, "steer_torque", output, report.frequencies_hz),
+                              axes=axes[:, column], label=f"{label}: steer_torque -> {output}")
+                axes[0, column].legend(fontsize=8)
+        _save(draw, args.plot, 2, f"{model.params.name} at {args.speed:g} m/s: full vs reduced", columns=2)
+    return 0
+
+
+def _save(draw, path, panels, title, columns=1):
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    figure, axes = plt.subplots(panels, 1, sharex=True, figsize=(8, 3.2 * panels))
-    draw(axes)
-    axes[0].set_title(title)
+    figure, axes = plt.subplots(panels, columns, sharex=True, figsize=(8 * columns, 3.2 * panels), squeeze=False)
+    draw(axes if columns > 1 else axes[:, 0])
+    figure.suptitle(title)
     figure.tight_layout()
     figure.savefig(path, dpi=110)
     plt.close(figure)
@@ -166,7 +196,7 @@ def _common(parser, speed=True):
 
 
 def add_analysis_commands(commands) -> None:
-    """Register ``trim``, ``eig`` and ``bode`` on the ``ptwctl`` sub-parser collection."""
+    """Register ``trim``, ``eig``, ``bode`` and ``reduce`` on the ``ptwctl`` sub-parser collection."""
     trim = commands.add_parser("trim", help="straight-running or steady-turn equilibrium")
     _common(trim)
     trim.add_argument("--lean-deg", type=float, help="steady turn at this roll [deg], positive leans right")
@@ -190,3 +220,10 @@ def add_analysis_commands(commands) -> None:
     bode.add_argument("--format", choices=("text", "csv"), default="text", help="output format")
     bode.add_argument("--plot", metavar="FILE", help="save the Bode diagram (PNG)")
     bode.set_defaults(handler=run_bode)
+
+    reduce = commands.add_parser("reduce", help="reduced-order lateral control plant at a speed, with its error")
+    _common(reduce)
+    reduce.add_argument("--method", choices=("residualize", "balanced"), default="residualize",
+                        help="modal residualisation in physical states (default) or balanced truncation")
+    reduce.add_argument("--plot", metavar="FILE", help="save full and reduced Bode diagrams (PNG)")
+    reduce.set_defaults(handler=run_reduce)

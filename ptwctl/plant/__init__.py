@@ -5,10 +5,15 @@ from .model import INPUT_NAMES, PARAMETER_NAMES, Model, ModelOptions, build_mode
 from .simulate import STATUSES, SimulationResult, pulse, simulate
 from .suspension import Smoothing
 from .linearize import linearize
+from .reduce import REDUCED_INPUTS, REDUCED_STATES, add_path_errors, lateral_subsystem, reduced_plant
+from .reduction_report import ReductionReport, reduction_report
+from .schedule import PlantFamily, plant_family
 from .trim import CYCLIC_STATES, Trim, trim, trim_straight
 
 __all__ = [
     "Model", "ModelOptions", "build_model", "INPUT_NAMES", "PARAMETER_NAMES", "cache_dir",
     "simulate", "SimulationResult", "pulse", "STATUSES", "Smoothing",
     "Trim", "trim", "trim_straight", "CYCLIC_STATES", "linearize",
+    "lateral_subsystem", "reduced_plant", "add_path_errors", "REDUCED_STATES", "REDUCED_INPUTS",
+    "ReductionReport", "reduction_report", "PlantFamily", "plant_family",
 ]

@@ -9,6 +9,8 @@ model's names, so python-control's ``frequency_response``, ``lqr``,
 
 from __future__ import annotations
 
+import re
+
 import control
 import numpy as np
 
@@ -16,7 +18,13 @@ from ..errors import ParameterError
 from .model import Model
 from .trim import Trim
 
-__all__ = ["linearize"]
+__all__ = ["linearize", "system_name"]
+
+
+def system_name(label: str, speed: float) -> str:
+    """A python-control system name (no dots) for ``label`` at ``speed`` m/s, e.g. ``sport_at_12p5_mps``."""
+    text = f"{label}_at_{speed:g}_mps".replace(".", "p")
+    return re.sub(r"[^A-Za-z0-9_\-]", "_", text)
 
 
 def linearize(model: Model, trim: Trim, outputs: list[str] | tuple[str, ...] | None = None,
@@ -59,6 +67,6 @@ def linearize(model: Model, trim: Trim, outputs: list[str] | tuple[str, ...] | N
         keep = [state_names.index(n) for n in states]
         a, b, c, state_names = a[np.ix_(keep, keep)], b[keep], c[:, keep], list(states)
     system = control.ss(a, b, c, d, states=state_names, inputs=list(model.input_names),
-                        outputs=output_names, name=f"{model.params.name}@{trim.speed:g}mps")
+                        outputs=output_names, name=system_name(model.params.name, trim.speed))
     system.trim = trim
     return system

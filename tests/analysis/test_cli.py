@@ -57,3 +57,12 @@ def test_parse_speeds(text, expected):
 def test_parse_speeds_rejects(text):
     with pytest.raises(ParameterError, match="--speeds"):
         parse_speeds(text)
+
+
+def test_reduce_prints_states_and_errors(capsys, tmp_path):
+    plot = tmp_path / "reduce.png"
+    assert main(["reduce", "--speed", "20", "--plot", str(plot)]) == 0
+    out = capsys.readouterr().out
+    assert "12 states and 2 path errors" in out
+    assert "states:  lateral_velocity, yaw_rate, roll, roll_rate" in out
+    assert "steer_torque -> roll_rate: max error" in out and plot.stat().st_size > 10_000

@@ -1,0 +1,268 @@
+"""The reduced-order control plant: lean, yaw, steer and rider modes, derived from the full model.
+
+Steps (CONTROL.md): trim the full model at straight running, linearise
+exactly, keep the lateral subsystem (exactly separable there), remove the fast
+modes, add the path-error kinematics.
+
+Reduction methods
+-----------------
+``"residualize"`` (default)
+    Modal singular perturbation in physical coordinates.  The eigenvalues of
+    the lateral subsystem are split into retained and removed modes; the
+    removed ones are those in which the removed states (frame twist, tyre
+    lags by default) participate most (participation factors
+    ``|v_ij w_ji|``).  Removed modes are residualised (their states set to
+    their quasi-static values, so the DC gain is exact) and the retained ones
+    are expressed in the retained physical states: the reduced state is the
+    slow part of ``lateral_velocity, yaw_rate, roll, ...``, and the retained
+    eigenvalues equal the full model's exactly.  The tyre lags are kept by
+    default (see ``REMOVED_STATES``).  The quasi-static part of the
+    removed modes appears as a feedthrough in the outputs, which are the
+    physical signals.
+``"balanced"``
+    Balanced truncation of the stable part (square-root method, scipy
+    Lyapunov solvers), the unstable modes kept; the states are balanced
+    coordinates ``balanced_1..r`` and only the outputs have physical names.
+
+Path errors (``path_errors=True``): with ``v`` the speed and ``kappa`` the
+path curvature (a disturbance input ``path_curvature``),
+``lateral_error' = v * heading_error`` and
+``heading_error' = yaw_rate + lateral_velocity' / v - v * kappa``, where
+``heading_error`` is the course error (the direction of the reference point's
+velocity, yaw plus sideslip, relative to the path tangent), so a steady turn on
+the path has zero error rates.
+"""
+
+from __future__ import annotations
+
+import control
+import numpy as np
+import scipy.linalg
+
+from ..errors import DesignError, ParameterError
+from .linearize import linearize, system_name
+from .model import Model
+from .trim import trim_straight
+
+__all__ = ["LATERAL_STATES", "REDUCED_STATES", "REDUCED_INPUTS", "REMOVED_STATES", "lateral_subsystem",
+           "reduced_plant", "add_path_errors"]
+
+#: Non-cyclic lateral states of the full model (those present are used).
+LATERAL_STATES = ("roll", "twist", "steer", "pelvis_offset", "torso_lean", "lateral_velocity", "yaw_rate",
+                  "roll_rate", "twist_rate", "steer_rate", "pelvis_rate", "torso_rate", "front_slip_lag",
+                  "rear_slip_lag")
+#: States of the reduced plant (those present in the model).
+REDUCED_STATES = ("lateral_velocity", "yaw_rate", "roll", "roll_rate", "steer", "steer_rate", "pelvis_offset",
+                  "pelvis_rate", "torso_lean", "torso_rate", "front_slip_lag", "rear_slip_lag")
+#: States whose modes are removed by default: the frame twist (25-30 Hz).  The tyre lags stay:
+#: at 10 m/s the front lag couples with wobble (a pair near 9 Hz) and removing it costs
+#: 4 dB and 23 deg of steer_torque -> roll_rate below 10 Hz.
+REMOVED_STATES = ("twist", "twist_rate")
+#: Inputs of the reduced plant (path_curvature is added with the path errors).
+REDUCED_INPUTS = ("steer_torque", "torso_torque", "pelvis_force")
+_OUTPUTS = ("lateral_acceleration",)
+
+
+def lateral_subsystem(model: Model, speed: float) -> control.StateSpace:
+    """The exact lateral subsystem of the full model at straight running.
+
+    States: the non-cyclic lateral states present (``LATERAL_STATES``);
+    inputs ``REDUCED_INPUTS``; outputs the states and ``lateral_acceleration``.
+    """
+    operating = trim_straight(model, speed)
+    states = [n for n in LATERAL_STATES if n in model.state_names]
+    full = linearize(model, operating, outputs=states + list(_OUTPUTS), states=states)
+    inputs = [model.input_names.index(n) for n in REDUCED_INPUTS]
+    system = control.ss(full.A, full.B[:, inputs], full.C, full.D[:, inputs], states=states,
+                        inputs=list(REDUCED_INPUTS), outputs=states + list(_OUTPUTS),
+                        name=system_name(f"{model.params.name}_lateral", speed))
+    system.speed = float(speed)
+    return system
+
+
+def _participation(a: np.ndarray, removed: list[int]):
+    values, right = np.linalg.eig(a)
+    left = np.linalg.inv(right)
+    weight = np.abs(right[removed, :] * left[:, removed].T).sum(axis=0)
+    return values, right, left, weight
+
+
+def _closed_under_conjugation(values, selected: np.ndarray) -> np.ndarray:
+    """Add the conjugate partner of every selected complex eigenvalue."""
+    selected = selected.copy()
+    for i in np.flatnonzero(selected):
+        if abs(values[i].imag) > 1e-9 * max(1.0, abs(values[i])):
+            partner = np.argmin(np.abs(values - np.conj(values[i])) + np.where(np.arange(values.size) == i, np.inf, 0))
+            selected[partner] = True
+    return selected
+
+
+def _residualize(system: control.StateSpace, keep: list[str], removed_states: list[str]):
+    names = list(system.state_labels)
+    a, b, c, d = (np.asarray(m) for m in (system.A, system.B, system.C, system.D))
+    n_remove = len(names) - len(keep)
+    values, right, left, weight = _participation(a, [names.index(s) for s in removed_states])
+    removed = np.zeros(values.size, bool)
+    for i in np.argsort(-weight):  # most participation first, a complex pair as a whole
+        candidate = removed.copy()
+        candidate[i] = True
+        candidate = _closed_under_conjugation(values, candidate)
+        if candidate.sum() <= n_remove:
+            removed = candidate
+        if removed.sum() == n_remove:
+            break
+    if removed.sum() != n_remove:
+        raise DesignError(f"reduction: the modes led by {removed_states} number {removed.sum()}, not "
+                          f"{n_remove}; keep or remove one more state so that a complex pair is not split")
+    slow, fast = ~removed, removed
+    rows = [names.index(s) for s in keep]
+    transform = right[np.ix_(rows, np.flatnonzero(slow))]
+    if np.linalg.cond(transform) > 1e10:
+        raise DesignError(f"reduction: the retained states {keep} do not span the retained modes; choose other states")
+    inverse = np.linalg.inv(transform)
+    lam_slow = np.diag(values[slow])
+    a_r = (transform @ lam_slow @ inverse).real
+    b_r = (transform @ left[slow] @ b).real
+    quasi_static = -(right[:, fast] @ np.diag(1.0 / values[fast]) @ left[fast] @ b)  # removed modes at DC
+    c_r = (c @ right[:, slow] @ inverse).real
+    d_r = (d + c @ quasi_static).real
+    return a_r, b_r, c_r, d_r, values[slow], values[fast]
+
+
+def _balanced(system: control.StateSpace, order: int):
+    a, b, c, d = (np.asarray(m) for m in (system.A, system.B, system.C, system.D))
+    t, u, n_unstable = scipy.linalg.schur(a, output="real", sort=lambda re, im: re >= 0)
+    n = a.shape[0]
+    if order < n_unstable:
+        raise DesignError(f"balanced reduction: order {order} is below the {n_unstable} unstable modes; raise it")
+    # decouple the unstable block (top-left) from the stable one by a Sylvester equation
+    a11, a12, a22 = t[:n_unstable, :n_unstable], t[:n_unstable, n_unstable:], t[n_unstable:, n_unstable:]
+    x = scipy.linalg.solve_sylvester(a11, -a22, -a12) if n_unstable else np.zeros((0, n - n_unstable))
+    decouple = np.block([[np.eye(n_unstable), x], [np.zeros((n - n_unstable, n_unstable)), np.eye(n - n_unstable)]])
+    inverse = np.block([[np.eye(n_unstable), -x], [np.zeros((n - n_unstable, n_unstable)), np.eye(n - n_unstable)]])
+    bb = inverse @ u.T @ b
+    cc = c @ u @ decouple
+    bs, cs = bb[n_unstable:], cc[:, n_unstable:]
+    gram_c = scipy.linalg.solve_continuous_lyapunov(a22, -bs @ bs.T)
+    gram_o = scipy.linalg.solve_continuous_lyapunov(a22.T, -cs.T @ cs)
+    lc = scipy.linalg.cholesky(gram_c + 1e-14 * np.eye(len(a22)) * np.trace(gram_c), lower=True)
+    lo = scipy.linalg.cholesky(gram_o + 1e-14 * np.eye(len(a22)) * np.trace(gram_o), lower=True)
+    uu, hankel, vt = scipy.linalg.svd(lo.T @ lc)
+    k = order - n_unstable
+    left = np.diag(hankel[:k] ** -0.5) @ uu[:, :k].T @ lo.T
+    right = lc @ vt[:k].T @ np.diag(hankel[:k] ** -0.5)
+    a_r = scipy.linalg.block_diag(a11, left @ a22 @ right)
+    a_r[:n_unstable, n_unstable:] = 0.0
+    b_r = np.vstack([bb[:n_unstable], left @ bs])
+    c_r = np.hstack([cc[:, :n_unstable], cs @ right])
+    return a_r, b_r, c_r, d, hankel
+
+
+def add_path_errors(system: control.StateSpace, speed: float) -> control.StateSpace:
+    """Append ``lateral_error`` and ``heading_error`` states and the ``path_curvature`` input.
+
+    ``system`` must have ``yaw_rate`` and ``lateral_velocity`` outputs (m/s, rad/s).
+    """
+    if speed <= 0:
+        raise ParameterError(f"path errors at speed {speed} m/s: the path kinematics need a positive speed")
+    outputs = list(system.output_labels)
+    for needed in ("yaw_rate", "lateral_velocity"):
+        if needed not in outputs:
+            raise ParameterError(f"path errors: the system has no {needed!r} output")
+    a, b, c, d = (np.asarray(m) for m in (system.A, system.B, system.C, system.D))
+    n, m = a.shape[0], b.shape[1]
+    c_yaw, d_yaw = c[outputs.index("yaw_rate")], d[outputs.index("yaw_rate")]
+    c_lat = c[outputs.index("lateral_velocity")]
+    lateral_accel_state, lateral_accel_input = c_lat @ a / speed, c_lat @ b / speed
+    a_new = np.zeros((n + 2, n + 2))
+    a_new[:n, :n] = a
+    a_new[n, n + 1] = speed
+    a_new[n + 1, :n] = c_yaw + lateral_accel_state
+    b_new = np.zeros((n + 2, m + 1))
+    b_new[:n, :m] = b
+    b_new[n + 1, :m] = d_yaw + lateral_accel_input
+    b_new[n + 1, m] = -speed
+    c_new = np.zeros((c.shape[0] + 2, n + 2))
+    c_new[:c.shape[0], :n] = c
+    c_new[c.shape[0]:, n:] = np.eye(2)
+    d_new = np.zeros((d.shape[0] + 2, m + 1))
+    d_new[:d.shape[0], :m] = d
+    result = control.ss(a_new, b_new, c_new, d_new, states=list(system.state_labels) + ["lateral_error", "heading_error"],
+                        inputs=list(system.input_labels) + ["path_curvature"],
+                        outputs=outputs + ["lateral_error", "heading_error"], name=system.name)
+    return result
+
+
+def reduced_plant(model: Model, speed: float, method: str = "residualize", path_errors: bool = True,
+                  states: tuple[str, ...] | None = None, removed_states: tuple[str, ...] = REMOVED_STATES,
+                  order: int | None = None) -> control.StateSpace:
+    """The reduced-order lateral control plant at ``speed``.
+
+    Parameters
+    ----------
+    model : Model
+    speed : float
+        Straight-running speed (m/s).
+    method : {"residualize", "balanced", "none"}
+        See the module notes; ``"none"`` returns the exact lateral subsystem.
+    path_errors : bool
+        Append the path-error kinematics and the ``path_curvature`` input.
+    states : sequence of str, optional
+        Retained states (default: ``REDUCED_STATES`` present in the model plus
+        any of ``LATERAL_STATES`` not in ``removed_states``).
+    removed_states : sequence of str
+        States whose modes are removed (``"residualize"``): by default the
+        frame twist and the tyre lags.
+    order : int, optional
+        Order of the ``"balanced"`` reduction (default: the number of retained states).
+
+    Returns
+    -------
+    control.StateSpace
+        Named states, inputs (``steer_torque, torso_torque, pelvis_force`` and
+        ``path_curvature``) and outputs (the retained physical states,
+        ``lateral_acceleration``, path errors).  Attributes ``speed`` and
+        ``retained_eigenvalues`` / ``removed_eigenvalues`` (residualize) or
+        ``hankel_singular_values`` (balanced) document the reduction.
+    """
+    full = lateral_subsystem(model, speed)
+    names = list(full.state_labels)
+    removed = [s for s in removed_states if s in names]
+    default = [s for s in REDUCED_STATES if s in names] + [s for s in names if s not in REDUCED_STATES]
+    keep = list(states) if states is not None else [s for s in default if s not in removed]
+    unknown = [s for s in keep if s not in names]
+    if unknown:
+        raise ParameterError(f"states {unknown}: not lateral states of this model; lateral states: {names}")
+    if method == "none":
+        system = full
+    elif method == "residualize":
+        a, b, c, d, retained, dropped = _residualize(full, keep, removed)
+        system = control.ss(a, b, c, d, states=keep, inputs=list(full.input_labels),
+                            outputs=list(full.output_labels), name=system_name(f"{model.params.name}_reduced", speed))
+        system.retained_eigenvalues, system.removed_eigenvalues = retained, dropped
+    elif method == "balanced":
+        a, b, c, d, hankel = _balanced(full, order or len(keep))
+        system = control.ss(a, b, c, d, states=[f"balanced_{i + 1}" for i in range(a.shape[0])],
+                            inputs=list(full.input_labels), outputs=list(full.output_labels),
+                            name=system_name(f"{model.params.name}_balanced", speed))
+        system.hankel_singular_values = hankel
+    else:
+        raise ParameterError(f"method = {method!r}: must be 'residualize', 'balanced' or 'none'")
+    if method != "none":
+        reported = set(REDUCED_STATES) | set(keep) | set(_OUTPUTS)
+        keep_outputs = [i for i, n in enumerate(full.output_labels) if n in reported]
+        attributes = {k: getattr(system, k) for k in ("retained_eigenvalues", "removed_eigenvalues",
+                                                      "hankel_singular_values") if hasattr(system, k)}
+        system = control.ss(system.A, system.B, np.asarray(system.C)[keep_outputs], np.asarray(system.D)[keep_outputs],
+                            states=list(system.state_labels), inputs=list(system.input_labels),
+                            outputs=[full.output_labels[i] for i in keep_outputs], name=system.name)
+        for key, value in attributes.items():
+            setattr(system, key, value)
+    if path_errors:
+        attributes = {k: getattr(system, k) for k in ("retained_eigenvalues", "removed_eigenvalues",
+                                                      "hankel_singular_values") if hasattr(system, k)}
+        system = add_path_errors(system, speed)
+        for key, value in attributes.items():
+            setattr(system, key, value)
+    system.speed = float(speed)
+    return system
