@@ -1,0 +1,160 @@
+"""The ``Controller`` protocol shared by every controller, with input saturation and rate limits.
+
+A controller runs at its own ``sample_time``.  At each sample the closed loop
+calls ``step(t, measurement, preview)``:
+
+* ``measurement`` maps signal names to values (SI units): the reduced plant's
+  states (``roll``, ``roll_rate``, ``steer``, ``steer_rate``, ``yaw_rate``,
+  ``lateral_velocity``, ``pelvis_offset``, ``pelvis_rate``, ``torso_lean``,
+  ``torso_rate``, tyre lags), the path errors ``lateral_error`` (m, path to
+  the left of the vehicle is negative error) and ``heading_error`` (rad,
+  course minus path tangent), and ``speed`` (m/s).  At straight running the
+  lateral states are zero, so they are deviations from the trim.
+* ``preview`` is the path ahead: its curvature at ``controller.preview_times``
+  seconds ahead at the current speed (a :class:`Preview`).
+
+``step`` returns the plant inputs it sets, by name, after saturation and rate
+limits; ``last_info`` says what happened in that step (saturation, solver
+status of an MPC, ...).  ``reset()`` returns the controller to its initial
+state (integrators, previous outputs).
+"""
+
+from __future__ import annotations
+
+import math
+from abc import ABC, abstractmethod
+from dataclasses import dataclass
+from typing import Mapping
+
+import numpy as np
+
+from ..errors import DesignError
+
+__all__ = ["InputLimit", "DEFAULT_LIMITS", "Preview", "Controller", "CONTROL_INPUTS"]
+
+#: The plant inputs a lateral controller sets.
+CONTROL_INPUTS = ("steer_torque", "torso_torque", "pelvis_force")
+
+
+@dataclass(frozen=True)
+class InputLimit:
+    """Bounds on one input: value in [minimum, maximum], |rate| <= rate (per second)."""
+
+    minimum: float
+    maximum: float
+    rate: float = math.inf
+
+    def __post_init__(self):
+        if not self.minimum < self.maximum:
+            raise DesignError(f"input limit [{self.minimum}, {self.maximum}]: minimum must be below maximum")
+        if not self.rate > 0:
+            raise DesignError(f"input rate limit {self.rate}: must be positive (inf for none)")
+
+
+#: Default limits: a rider's steer torque (~60 N m, 600 N m/s), torso torque and pelvis force.
+DEFAULT_LIMITS = {
+    "steer_torque": InputLimit(-60.0, 60.0, 600.0),
+    "torso_torque": InputLimit(-150.0, 150.0),
+    "pelvis_force": InputLimit(-500.0, 500.0),
+}
+
+
+@dataclass(frozen=True)
+class Preview:
+    """The path ahead of the vehicle.
+
+    Attributes
+    ----------
+    times : ndarray, shape (N,)
+        Seconds ahead at the current speed (``controller.preview_times``).
+    curvature : ndarray, shape (N,)
+        Path curvature there (1/m, positive turning left).
+    speed : float
+        The speed the times refer to (m/s).
+    """
+
+    times: np.ndarray
+    curvature: np.ndarray
+    speed: float
+
+    @property
+    def distances(self) -> np.ndarray:
+        """Metres ahead along the path."""
+        return self.speed * np.asarray(self.times)
+
+    def lateral_offsets(self) -> np.ndarray:
+        """Offset of the path at each preview point from the current path tangent (m, left positive),
+        to first order: the double integral of the curvature along the path."""
+        d = self.distances
+        kappa = np.asarray(self.curvature)
+        heading = np.concatenate([[0.0], np.cumsum(0.5 * (kappa[1:] + kappa[:-1]) * np.diff(d))])
+        offset = np.concatenate([[0.0], np.cumsum(0.5 * (heading[1:] + heading[:-1]) * np.diff(d))])
+        return offset
+
+
+class Controller(ABC):
+    """Base class of every controller: sampling, saturation and rate limits.
+
+    Parameters
+    ----------
+    sample_time : float
+        Controller period (s).
+    limits : mapping, optional
+        ``input name -> InputLimit`` (default ``DEFAULT_LIMITS``).
+    """
+
+    #: Seconds ahead at which the controller wants the path curvature.
+    preview_times: np.ndarray = np.zeros(1)
+    #: The inputs it sets.
+    input_names: tuple = CONTROL_INPUTS
+
+    def __init__(self, sample_time: float, limits: Mapping[str, InputLimit] | None = None):
+        if not (isinstance(sample_time, (int, float)) and math.isfinite(sample_time) and sample_time > 0):
+            raise DesignError(f"sample_time = {sample_time!r}: must be a positive number of seconds")
+        self.sample_time = float(sample_time)
+        self.limits = dict(DEFAULT_LIMITS if limits is None else limits)
+        self._previous: dict[str, float] = {}
+        self.last_info: dict = {}
+
+    def reset(self) -> None:
+        """Return to the initial state (integrators, previous outputs, solver warm starts)."""
+        self._previous = {}
+        self.last_info = {}
+        self._reset()
+
+    def _reset(self) -> None:
+        """Subclass hook of :meth:`reset`."""
+
+    @abstractmethod
+    def _control(self, t: float, measurement: Mapping[str, float], preview: Preview) -> dict[str, float]:
+        """The unconstrained control law: input name -> value."""
+
+    def step(self, t: float, measurement: Mapping[str, float], preview: Preview) -> dict[str, float]:
+        """One sample: the control law, then saturation and rate limits.
+
+        Returns
+        -------
+        dict
+            ``input name -> value`` for ``input_names``.
+        """
+        raw = self._control(t, measurement, preview)
+        info = dict(self.last_info)
+        out, saturated = {}, []
+        for name in self.input_names:
+            value = float(raw.get(name, 0.0))
+            limit = self.limits.get(name)
+            if limit is not None:
+                low, high = limit.minimum, limit.maximum
+                if name in self._previous and math.isfinite(limit.rate):
+                    step = limit.rate * self.sample_time
+                    low, high = max(low, self._previous[name] - step), min(high, self._previous[name] + step)
+                clipped = min(max(value, low), high)
+                if clipped != value:
+                    saturated.append(name)
+                value = clipped
+            out[name] = value
+        self._previous = dict(out)
+        info["saturated"] = saturated
+        self.last_info = info
+        return out
+

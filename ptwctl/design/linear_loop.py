@@ -1,0 +1,100 @@
+"""Closed loops on the reduced (linear) plant: a quick test bed for controller design.
+
+The reduced plant with path errors (``ptwctl.plant.reduced_plant``) is
+discretised with a zero-order hold at the controller's sample time; the path
+curvature is a function of the distance travelled, previewed at the
+controller's ``preview_times``.  The nonlinear validation on the full plant
+is :mod:`ptwctl.validation`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Callable
+
+import control
+import numpy as np
+
+from ..errors import DesignError
+from .base import Controller, Preview
+
+__all__ = ["LinearRun", "simulate_linear"]
+
+
+@dataclass
+class LinearRun:
+    """A closed-loop run on the reduced plant.
+
+    Attributes
+    ----------
+    time : ndarray, shape (N,)
+    states : ndarray, shape (n_states, N)
+    inputs : ndarray, shape (n_inputs, N)
+        Plant inputs including ``path_curvature``.
+    state_names, input_names : list of str
+    speed : float
+    """
+
+    time: np.ndarray
+    states: np.ndarray
+    inputs: np.ndarray
+    state_names: list
+    input_names: list
+    speed: float
+
+    def signal(self, name: str) -> np.ndarray:
+        """A state or input history by name."""
+        if name in self.state_names:
+            return self.states[self.state_names.index(name)]
+        return self.inputs[self.input_names.index(name)]
+
+    def metrics(self) -> dict:
+        """RMS and maximum lateral error (m), peak and RMS steer torque (N m), peak roll (rad)."""
+        error = self.signal("lateral_error")
+        torque = self.signal("steer_torque")
+        return {"lateral_error_rms": float(np.sqrt(np.mean(error ** 2))),
+                "lateral_error_max": float(np.max(np.abs(error))),
+                "steer_torque_peak": float(np.max(np.abs(torque))),
+                "steer_torque_rms": float(np.sqrt(np.mean(torque ** 2))),
+                "roll_peak": float(np.max(np.abs(self.signal("roll"))))}
+
+
+def simulate_linear(plant: control.StateSpace, controller: Controller, curvature: Callable[[float], float],
+                    duration: float, x0: np.ndarray | None = None) -> LinearRun:
+    """Run ``controller`` on the reduced plant along a path of ``curvature(s)``.
+
+    Parameters
+    ----------
+    plant : control.StateSpace
+        Continuous reduced plant with path errors, at speed ``plant.speed``.
+    controller : Controller
+    curvature : callable
+        ``kappa(s)`` (1/m) of the path against distance s (m).
+    duration : float
+        s.
+    x0 : ndarray, optional
+        Initial state (default zero: on the path, straight running).
+    """
+    if not hasattr(plant, "speed"):
+        raise DesignError("plant: give a reduced plant (reduced_plant(model, speed)), which knows its speed")
+    speed = float(plant.speed)
+    names, inputs = list(plant.state_labels), list(plant.input_labels)
+    discrete = control.c2d(plant, controller.sample_time, method="zoh")
+    a, b = np.asarray(discrete.A), np.asarray(discrete.B)
+    steps = int(round(duration / controller.sample_time))
+    x = np.zeros(len(names)) if x0 is None else np.asarray(x0, float).copy()
+    controller.reset()
+    times = np.arange(steps + 1) * controller.sample_time
+    states, applied = np.zeros((len(names), steps + 1)), np.zeros((len(inputs), steps + 1))
+    preview_times = np.asarray(controller.preview_times, float)
+    for k, t in enumerate(times):
+        s = speed * t
+        measurement = dict(zip(names, x))
+        measurement["speed"] = speed
+        preview = Preview(preview_times, np.array([curvature(s + speed * tau) for tau in preview_times]), speed)
+        command = controller.step(t, measurement, preview)
+        u = np.array([command.get(n, 0.0) for n in inputs])
+        u[inputs.index("path_curvature")] = curvature(s)
+        states[:, k], applied[:, k] = x, u
+        x = a @ x + b @ u
+    return LinearRun(times, states, applied, names, inputs, speed)

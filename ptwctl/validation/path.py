@@ -1,0 +1,132 @@
+"""A planar reference path by arc length: position, heading and curvature, and projection onto it.
+
+Paths are sampled densely (default every 0.05 m) from either a lateral-offset
+profile ``y(x)`` (lane changes, slaloms) or a curvature profile ``kappa(s)``
+(curves, chicanes); between samples they are interpolated linearly.  Beyond its
+ends a path continues straight along its end tangents.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+
+from ..errors import ParameterError
+
+__all__ = ["Path", "path_from_offsets", "path_from_curvature"]
+
+
+@dataclass(frozen=True)
+class Path:
+    """A reference path.
+
+    Attributes
+    ----------
+    s, x, y, heading, curvature : ndarray, shape (N,)
+        Arc length (m), position (m, ISO: x forward, y left), heading (rad,
+        from the x axis, positive left) and curvature (1/m, positive left).
+    name : str
+    half_width : float
+        Half the lane width about the path (m), for lane-keeping checks.
+    """
+
+    s: np.ndarray
+    x: np.ndarray
+    y: np.ndarray
+    heading: np.ndarray
+    curvature: np.ndarray
+    name: str = "path"
+    half_width: float = 1.0
+
+    @property
+    def length(self) -> float:
+        """Total arc length (m)."""
+        return float(self.s[-1])
+
+    def curvature_at(self, s) -> np.ndarray:
+        """Curvature at arc length(s) ``s`` (zero beyond the ends)."""
+        return np.interp(s, self.s, self.curvature, left=0.0, right=0.0)
+
+    def pose_at(self, s: float) -> tuple[float, float, float]:
+        """``(x, y, heading)`` at arc length ``s``, extended straight beyond the ends."""
+        if s < 0:
+            return (self.x[0] + s * np.cos(self.heading[0]), self.y[0] + s * np.sin(self.heading[0]),
+                    float(self.heading[0]))
+        if s > self.length:
+            extra = s - self.length
+            return (self.x[-1] + extra * np.cos(self.heading[-1]), self.y[-1] + extra * np.sin(self.heading[-1]),
+                    float(self.heading[-1]))
+        return (float(np.interp(s, self.s, self.x)), float(np.interp(s, self.s, self.y)),
+                float(np.interp(s, self.s, self.heading)))
+
+    def project(self, x: float, y: float, s_guess: float, window: float = 10.0) -> tuple[float, float, float]:
+        """Nearest point of the path to ``(x, y)`` near ``s_guess``.
+
+        Returns
+        -------
+        s, lateral_error, path_heading
+            Arc length of the foot point, signed distance (m; positive when the
+            point lies to the LEFT of the path) and the path heading there.
+        """
+        lo = np.searchsorted(self.s, s_guess - window)
+        hi = np.searchsorted(self.s, s_guess + window) + 1
+        lo, hi = max(lo - 1, 0), min(hi, self.s.size)
+        dx, dy = x - self.x[lo:hi], y - self.y[lo:hi]
+        k = lo + int(np.argmin(dx * dx + dy * dy))
+        # refine on the segment(s) around the nearest sample
+        best = (np.inf, self.s[k], 0.0, self.heading[k])
+        for j in (k - 1, k):
+            if 0 <= j < self.s.size - 1:
+                ex, ey = self.x[j + 1] - self.x[j], self.y[j + 1] - self.y[j]
+                seg = ex * ex + ey * ey
+                u = 0.0 if seg == 0 else min(max(((x - self.x[j]) * ex + (y - self.y[j]) * ey) / seg, 0.0), 1.0)
+                px, py = self.x[j] + u * ex, self.y[j] + u * ey
+                distance = np.hypot(x - px, y - py)
+                if distance < best[0]:
+                    heading = self.heading[j] + u * (self.heading[j + 1] - self.heading[j])
+                    side = -np.sin(heading) * (x - px) + np.cos(heading) * (y - py)
+                    best = (distance, self.s[j] + u * (self.s[j + 1] - self.s[j]), side, heading)
+        s, lateral, heading = best[1], best[2], best[3]
+        if s <= self.s[0] + 1e-12 or s >= self.s[-1] - 1e-12:  # beyond an end: the straight extension
+            end = 0 if s <= self.s[0] + 1e-12 else -1
+            h = self.heading[end]
+            along = np.cos(h) * (x - self.x[end]) + np.sin(h) * (y - self.y[end])
+            lateral = -np.sin(h) * (x - self.x[end]) + np.cos(h) * (y - self.y[end])
+            s, heading = self.s[end] + along, h
+        return float(s), float(lateral), float(heading)
+
+
+def _finish(x, y, name, half_width) -> Path:
+    dx, dy = np.gradient(x), np.gradient(y)
+    ds = np.hypot(np.diff(x), np.diff(y))
+    s = np.concatenate([[0.0], np.cumsum(ds)])
+    heading = np.unwrap(np.arctan2(dy, dx))
+    curvature = np.gradient(heading, s)
+    return Path(s, np.asarray(x, float), np.asarray(y, float), heading, curvature, name, half_width)
+
+
+def path_from_offsets(offset: Callable[[np.ndarray], np.ndarray], length: float, name: str = "path",
+                      half_width: float = 1.0, step: float = 0.05) -> Path:
+    """A path ``y = offset(x)`` for ``0 <= x <= length`` (m).
+
+    The offset function must be smooth (twice differentiable) for a meaningful curvature.
+    """
+    if not length > 0:
+        raise ParameterError(f"path length {length!r}: must be positive (m)")
+    x = np.linspace(0.0, length, int(np.ceil(length / step)) + 1)
+    return _finish(x, offset(x), name, half_width)
+
+
+def path_from_curvature(curvature: Callable[[np.ndarray], np.ndarray], length: float, name: str = "path",
+                        half_width: float = 1.0, step: float = 0.05) -> Path:
+    """A path of curvature ``curvature(s)`` (1/m) from the origin heading along x, for ``0 <= s <= length``."""
+    if not length > 0:
+        raise ParameterError(f"path length {length!r}: must be positive (m)")
+    s = np.linspace(0.0, length, int(np.ceil(length / step)) + 1)
+    kappa = curvature(s)
+    heading = np.concatenate([[0.0], np.cumsum(0.5 * (kappa[1:] + kappa[:-1]) * np.diff(s))])
+    x = np.concatenate([[0.0], np.cumsum(0.5 * (np.cos(heading[1:]) + np.cos(heading[:-1])) * np.diff(s))])
+    y = np.concatenate([[0.0], np.cumsum(0.5 * (np.sin(heading[1:]) + np.sin(heading[:-1])) * np.diff(s))])
+    return Path(s, x, y, heading, np.asarray(kappa, float), name, half_width)
