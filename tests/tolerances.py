@@ -139,3 +139,10 @@ INTERPOLATION_FLOOR = 1.0
 # linearisation error (the steady-turn torque-lean relation bends by 8 % at
 # 0.05 rad: MF camber thrust), so ~1e-3 of v*kappa; 1e-2 leaves margin.
 PATH_RATE_RTOL = 1e-2
+# --- design: LQR and preview -------------------------------------------------
+# The state block of the preview gain vs plain dlqr: two DARE solutions of
+# well-conditioned problems (measured 7e-12); the issue asks 1e-9.
+PREVIEW_STATE_BLOCK_RTOL = 1e-9
+# "Preview needed": the shortest preview whose lane-change cost is within 2 %
+# of the cost with 3 s of preview (the curve is flat to 0.5 % beyond it).
+PREVIEW_NEEDED_COST_RATIO = 1.02

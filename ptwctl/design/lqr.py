@@ -1,0 +1,216 @@
+"""Speed-scheduled LQR on the reduced plant with path-error states.
+
+Weights are given by signal name: ``state_weights`` on states of the reduced
+plant (``lateral_error``, ``heading_error``, ``roll``, ...) and
+``input_weights`` on ``steer_torque``, ``torso_torque``, ``pelvis_force``.
+The gain is computed at each grid speed of a plant family (continuous
+``control.lqr`` or discrete ``control.dlqr`` on the ZOH plant) and linearly
+interpolated at the measured speed.  Integral action (optional) appends the
+integral of the lateral error as a state.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Mapping
+
+import control
+import numpy as np
+
+from ..errors import DesignError
+from .base import CONTROL_INPUTS, Controller, InputLimit, Preview
+
+__all__ = ["LQRWeights", "WEIGHT_PRESETS", "weight_matrices", "lqr_gain", "LQRController", "design_lqr"]
+
+
+@dataclass(frozen=True)
+class LQRWeights:
+    """Quadratic weights by name (SI units: a weight w on a signal with unit U costs w per U^2).
+
+    Attributes
+    ----------
+    state_weights : dict
+        ``state name -> weight``; states not named cost nothing.
+    input_weights : dict
+        ``input name -> weight``; every controlled input needs a positive weight.
+    """
+
+    state_weights: dict = field(default_factory=dict)
+    input_weights: dict = field(default_factory=dict)
+
+    @classmethod
+    def preset(cls, name: str) -> "LQRWeights":
+        """``"tight"``, ``"medium"`` or ``"loose"`` path following (``WEIGHT_PRESETS``)."""
+        if name not in WEIGHT_PRESETS:
+            raise DesignError(f"weights preset {name!r}: unknown; choose from {', '.join(WEIGHT_PRESETS)}")
+        return WEIGHT_PRESETS[name]
+
+
+#: From tight (small errors, large efforts) to loose path following.  The rider's torso and
+#: pelvis efforts are weighted so that steer torque does most of the work, as riders do.
+WEIGHT_PRESETS = {
+    "tight": LQRWeights({"lateral_error": 100.0, "heading_error": 10.0, "roll": 1.0},
+                        {"steer_torque": 1e-3, "torso_torque": 1e-2, "pelvis_force": 1e-4}),
+    "medium": LQRWeights({"lateral_error": 10.0, "heading_error": 1.0, "roll": 1.0},
+                         {"steer_torque": 1e-3, "torso_torque": 1e-2, "pelvis_force": 1e-4}),
+    "loose": LQRWeights({"lateral_error": 1.0, "heading_error": 0.1, "roll": 1.0},
+                        {"steer_torque": 1e-2, "torso_torque": 1e-1, "pelvis_force": 1e-3}),
+}
+
+
+def weight_matrices(plant: control.StateSpace, weights: LQRWeights, inputs=CONTROL_INPUTS,
+                    extra_states: tuple = ()) -> tuple[np.ndarray, np.ndarray]:
+    """``(Q, R)`` for the plant's states (plus ``extra_states``) and the controlled ``inputs``."""
+    states = list(plant.state_labels) + list(extra_states)
+    for name in weights.state_weights:
+        if name not in states:
+            raise DesignError(f"state weight {name!r}: not a state of the plant; states: {', '.join(states)}")
+    q = np.diag([float(weights.state_weights.get(n, 0.0)) for n in states])
+    r_values = []
+    for name in inputs:
+        w = float(weights.input_weights.get(name, 0.0))
+        if not w > 0:
+            raise DesignError(f"input weight {name!r} = {w}: every controlled input needs a positive weight")
+        r_values.append(w)
+    return q, np.diag(r_values)
+
+
+def _controlled(plant: control.StateSpace, inputs) -> np.ndarray:
+    labels = list(plant.input_labels)
+    return np.asarray(plant.B)[:, [labels.index(n) for n in inputs]]
+
+
+def _with_integral(a: np.ndarray, b: np.ndarray, plant, discrete_dt: float | None):
+    i = list(plant.state_labels).index("lateral_error")
+    n = a.shape[0]
+    a_aug = np.zeros((n + 1, n + 1))
+    a_aug[:n, :n] = a
+    b_aug = np.vstack([b, np.zeros((1, b.shape[1]))])
+    if discrete_dt is None:
+        a_aug[n, i] = 1.0
+    else:
+        a_aug[n, :n] = discrete_dt * np.eye(n)[i]
+        a_aug[n, n] = 1.0
+    return a_aug, b_aug
+
+
+def lqr_gain(plant: control.StateSpace, weights: LQRWeights, sample_time: float | None = None,
+             inputs=CONTROL_INPUTS, integral: bool = False) -> np.ndarray:
+    """The LQR gain ``K`` (``u = -K x``) of a reduced plant.
+
+    Parameters
+    ----------
+    plant : control.StateSpace
+        Continuous reduced plant with path errors.
+    weights : LQRWeights
+    sample_time : float, optional
+        Discrete design (``dlqr`` on the ZOH plant) when given, else continuous (``lqr``).
+    integral : bool
+        Append the integral of ``lateral_error`` (weight ``state_weights["lateral_error_integral"]``).
+
+    Returns
+    -------
+    ndarray, shape (n_inputs, n_states (+1))
+    """
+    extra = ("lateral_error_integral",) if integral else ()
+    q, r = weight_matrices(plant, weights, inputs, extra)
+    if sample_time is None:
+        a, b = np.asarray(plant.A), _controlled(plant, inputs)
+        if integral:
+            a, b = _with_integral(a, b, plant, None)
+        gain, _, _ = control.lqr(a, b, q, r)
+    else:
+        discrete = control.c2d(plant, sample_time, method="zoh")
+        a, b = np.asarray(discrete.A), _controlled(discrete, inputs)
+        if integral:
+            a, b = _with_integral(a, b, plant, sample_time)
+        gain, _, _ = control.dlqr(a, b, q, r)
+    return np.asarray(gain)
+
+
+class LQRController(Controller):
+    """State feedback ``u = -K(v) x`` with gains interpolated over speed.
+
+    Parameters
+    ----------
+    speeds : array_like, shape (K,)
+        Grid speeds (m/s) of the gains.
+    gains : sequence of ndarray
+        ``K`` at each grid speed, shape (n_inputs, n_states).
+    state_names : sequence of str
+        The states the gains multiply (measurement names; ``lateral_error_integral``
+        is integrated by the controller itself).
+    sample_time : float
+    limits : mapping, optional
+    """
+
+    def __init__(self, speeds, gains, state_names, sample_time: float = 0.01,
+                 limits: Mapping[str, InputLimit] | None = None, inputs=CONTROL_INPUTS):
+        super().__init__(sample_time, limits)
+        self.speeds = np.asarray(speeds, float)
+        self.gains = np.asarray(gains, float)
+        self.state_names = list(state_names)
+        self.input_names = tuple(inputs)
+        if self.gains.shape != (self.speeds.size, len(self.input_names), len(self.state_names)):
+            raise DesignError(f"gains: shape {self.gains.shape}, expected "
+                              f"({self.speeds.size}, {len(self.input_names)}, {len(self.state_names)})")
+        self._integral = 0.0
+
+    def gain_at(self, speed: float) -> np.ndarray:
+        """``K`` linearly interpolated at ``speed`` (clamped to the grid)."""
+        if self.speeds.size == 1:
+            return self.gains[0]
+        v = float(np.clip(speed, self.speeds[0], self.speeds[-1]))
+        k = int(np.clip(np.searchsorted(self.speeds, v) - 1, 0, self.speeds.size - 2))
+        w = (v - self.speeds[k]) / (self.speeds[k + 1] - self.speeds[k])
+        return (1 - w) * self.gains[k] + w * self.gains[k + 1]
+
+    def _reset(self) -> None:
+        self._integral = 0.0
+
+    def state_vector(self, measurement: Mapping[str, float]) -> np.ndarray:
+        """The measured state in the gains' order."""
+        values = []
+        for name in self.state_names:
+            if name == "lateral_error_integral":
+                values.append(self._integral)
+            elif name in measurement:
+                values.append(float(measurement[name]))
+            else:
+                raise DesignError(f"measurement: {name!r} is missing; the controller feeds back "
+                                  f"{', '.join(self.state_names)}")
+        return np.array(values)
+
+    def _control(self, t: float, measurement: Mapping[str, float], preview: Preview) -> dict[str, float]:
+        x = self.state_vector(measurement)
+        u = -self.gain_at(float(measurement.get("speed", self.speeds[0]))) @ x
+        if "lateral_error_integral" in self.state_names:
+            self._integral += self.sample_time * float(measurement["lateral_error"])
+        return dict(zip(self.input_names, u))
+
+
+def design_lqr(family, weights: LQRWeights | str = "medium", sample_time: float = 0.01, discrete: bool = True,
+               integral: bool = False, limits: Mapping[str, InputLimit] | None = None) -> LQRController:
+    """A speed-scheduled LQR for a ``PlantFamily`` (``ptwctl.plant.plant_family``).
+
+    Parameters
+    ----------
+    family : PlantFamily
+    weights : LQRWeights or str
+        Weights, or a preset name.
+    sample_time : float
+        Controller period (s).
+    discrete : bool
+        ``dlqr`` on the ZOH plant at ``sample_time`` (True) or continuous ``lqr``.
+    integral : bool
+        Integral of the lateral error as an extra state.
+    """
+    if isinstance(weights, str):
+        weights = LQRWeights.preset(weights)
+    if integral and "lateral_error_integral" not in weights.state_weights:
+        weights = LQRWeights({**weights.state_weights, "lateral_error_integral": weights.state_weights.get(
+            "lateral_error", 1.0)}, weights.input_weights)
+    gains = [lqr_gain(plant, weights, sample_time if discrete else None, integral=integral)
+             for plant in family.plants]
+    states = family.state_names + (["lateral_error_integral"] if integral else [])
+    return LQRController(family.speeds, gains, states, sample_time, limits)

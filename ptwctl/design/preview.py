@@ -1,0 +1,168 @@
+"""Sharp's optimal preview control: discrete LQR on the plant augmented by a preview shift register.
+
+The reduced plant with path errors is discretised (ZOH, period T); its
+disturbance input is the path curvature.  The previewed curvature at
+``0, T, 2T, ... (N-1)T`` seconds ahead (points spaced ``v T`` along the path)
+forms a shift register ``w``: ``w_i(k+1) = w_{i+1}(k)``, and a new sample
+enters at the far end.  With ``z = [x; w]``
+
+    z(k+1) = [[A, E e_0'], [0, S]] z(k) + [B; 0] u(k),
+
+where ``E`` is the curvature input column and ``S`` the shift matrix.  The
+discrete LQR of this system with the state weights on ``x`` only gives
+``u = -K_state x - K_preview w``.  The register is autonomous and nilpotent,
+so ``K_state`` is the plain ``dlqr`` gain of the plant (Sharp & Valtetsiotis
+2001; Sharp 2007); the preview gains act as a feed-forward from the road
+ahead and decay to zero within a finite distance.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Mapping
+
+import control
+import numpy as np
+import scipy.linalg
+
+from ..errors import DesignError
+from .base import CONTROL_INPUTS, Controller, InputLimit, Preview
+from .lqr import LQRWeights, weight_matrices
+
+__all__ = ["PreviewGains", "preview_gains", "PreviewController", "design_preview"]
+
+
+@dataclass(frozen=True)
+class PreviewGains:
+    """The two blocks of the preview gain at one speed.
+
+    Attributes
+    ----------
+    state : ndarray, shape (n_inputs, n_states)
+    preview : ndarray, shape (n_inputs, N)
+        Gains on the curvature at ``times``.
+    times : ndarray, shape (N,)
+        Seconds ahead.
+    speed : float
+        m/s (distances ahead are ``speed * times``).
+    cost : ndarray, shape (n_states + N, n_states + N)
+        The Riccati solution of the augmented system.
+    """
+
+    state: np.ndarray
+    preview: np.ndarray
+    times: np.ndarray
+    speed: float
+    cost: np.ndarray
+
+    @property
+    def distances(self) -> np.ndarray:
+        """Metres ahead of each preview gain."""
+        return self.speed * self.times
+
+
+def _augmented(plant: control.StateSpace, sample_time: float, n_preview: int, inputs):
+    discrete = control.c2d(plant, sample_time, method="zoh")
+    labels = list(discrete.input_labels)
+    a = np.asarray(discrete.A)
+    b = np.asarray(discrete.B)[:, [labels.index(n) for n in inputs]]
+    e = np.asarray(discrete.B)[:, labels.index("path_curvature")]
+    n = a.shape[0]
+    a_aug = np.zeros((n + n_preview, n + n_preview))
+    a_aug[:n, :n] = a
+    a_aug[:n, n] = e
+    a_aug[n:, n:] = np.eye(n_preview, k=1)
+    b_aug = np.vstack([b, np.zeros((n_preview, b.shape[1]))])
+    return a, b, a_aug, b_aug
+
+
+def preview_gains(plant: control.StateSpace, weights: LQRWeights, sample_time: float, preview_time: float,
+                  inputs=CONTROL_INPUTS) -> PreviewGains:
+    """Optimal preview gains of a reduced plant (with path errors) at its speed.
+
+    Parameters
+    ----------
+    plant : control.StateSpace
+        Continuous reduced plant with the ``path_curvature`` input and a ``speed`` attribute.
+    weights : LQRWeights
+    sample_time : float
+        T (s).
+    preview_time : float
+        Preview length (s); N = round(preview_time / T) + 1 points.
+    """
+    if preview_time < 0:
+        raise DesignError(f"preview_time = {preview_time}: must be >= 0 s")
+    n_preview = int(round(preview_time / sample_time)) + 1
+    q, r = weight_matrices(plant, weights, inputs)
+    _, _, a_aug, b_aug = _augmented(plant, sample_time, n_preview, inputs)
+    q_aug = scipy.linalg.block_diag(q, np.zeros((n_preview, n_preview)))
+    riccati = scipy.linalg.solve_discrete_are(a_aug, b_aug, q_aug, r)
+    gain = np.linalg.solve(r + b_aug.T @ riccati @ b_aug, b_aug.T @ riccati @ a_aug)
+    n = q.shape[0]
+    return PreviewGains(gain[:, :n], gain[:, n:], sample_time * np.arange(n_preview),
+                        float(getattr(plant, "speed", np.nan)), riccati)
+
+
+class PreviewController(Controller):
+    """``u = -K_state(v) x - K_preview(v) w`` with gains interpolated over speed.
+
+    Parameters
+    ----------
+    gains : sequence of PreviewGains
+        At increasing grid speeds, with the same preview times.
+    state_names : sequence of str
+    sample_time : float
+        Must equal the gains' T.
+    limits : mapping, optional
+    """
+
+    def __init__(self, gains, state_names, sample_time: float, limits: Mapping[str, InputLimit] | None = None,
+                 inputs=CONTROL_INPUTS):
+        super().__init__(sample_time, limits)
+        self.schedule = list(gains)
+        self.speeds = np.array([g.speed for g in self.schedule])
+        self.state_names = list(state_names)
+        self.input_names = tuple(inputs)
+        self.preview_times = self.schedule[0].times
+        if not np.allclose(np.diff(self.preview_times), sample_time):
+            raise DesignError("preview gains: their spacing must equal the controller's sample time")
+
+    def gains_at(self, speed: float) -> tuple[np.ndarray, np.ndarray]:
+        """``(K_state, K_preview)`` interpolated at ``speed`` (clamped to the grid)."""
+        if self.speeds.size == 1:
+            return self.schedule[0].state, self.schedule[0].preview
+        v = float(np.clip(speed, self.speeds[0], self.speeds[-1]))
+        k = int(np.clip(np.searchsorted(self.speeds, v) - 1, 0, self.speeds.size - 2))
+        w = (v - self.speeds[k]) / (self.speeds[k + 1] - self.speeds[k])
+        low, high = self.schedule[k], self.schedule[k + 1]
+        return (1 - w) * low.state + w * high.state, (1 - w) * low.preview + w * high.preview
+
+    def _control(self, t: float, measurement: Mapping[str, float], preview: Preview) -> dict[str, float]:
+        missing = [n for n in self.state_names if n not in measurement]
+        if missing:
+            raise DesignError(f"measurement: {missing} missing; the preview controller feeds back "
+                              f"{', '.join(self.state_names)}")
+        x = np.array([float(measurement[n]) for n in self.state_names])
+        state_gain, preview_gain = self.gains_at(float(measurement.get("speed", self.speeds[0])))
+        u = -state_gain @ x - preview_gain @ np.asarray(preview.curvature, float)
+        return dict(zip(self.input_names, u))
+
+
+def design_preview(family, weights: LQRWeights | str = "medium", sample_time: float = 0.02,
+                   preview_time: float = 3.0, limits: Mapping[str, InputLimit] | None = None) -> PreviewController:
+    """A speed-scheduled optimal preview controller for a ``PlantFamily``.
+
+    Parameters
+    ----------
+    family : PlantFamily
+    weights : LQRWeights or str
+        Weights, or a preset (``"tight"``, ``"medium"``, ``"loose"``).
+    sample_time : float
+        T (s); the preview points are spaced ``v T``.
+    preview_time : float
+        Preview length (s).
+    """
+    if isinstance(weights, str):
+        weights = LQRWeights.preset(weights)
+    gains = [preview_gains(plant, weights, sample_time, preview_time) for plant in family.plants]
+    return PreviewController(gains, family.state_names, sample_time, limits)

@@ -1,0 +1,103 @@
+"""LQR and Sharp's optimal preview on the reduced plant."""
+
+import control
+import numpy as np
+import pytest
+
+from ptwctl.design.linear_loop import simulate_linear
+from ptwctl.design.lqr import LQRWeights, design_lqr, lqr_gain, weight_matrices
+from ptwctl.design.preview import design_preview, preview_gains
+from ptwctl.errors import DesignError
+from ptwctl.validation.manoeuvres import lane_change
+from tests.tolerances import PREVIEW_NEEDED_COST_RATIO, PREVIEW_STATE_BLOCK_RTOL
+
+
+@pytest.mark.parametrize("speed", [10.0, 20.0, 30.0])
+@pytest.mark.parametrize("preset", ["tight", "medium", "loose"])
+def test_preview_state_block_is_the_plain_dlqr_gain(family, speed, preset):
+    plant = family.at(speed)
+    weights = LQRWeights.preset(preset)
+    gains = preview_gains(plant, weights, 0.02, 2.0)
+    plain = lqr_gain(plant, weights, 0.02)
+    assert np.max(np.abs(gains.state - plain)) <= PREVIEW_STATE_BLOCK_RTOL * np.max(np.abs(plain))
+
+
+def test_preview_gains_decay_inside_a_3_s_window(family):
+    gains = preview_gains(family.at(20.0), LQRWeights.preset("medium"), 0.02, 3.0)
+    steer = np.abs(gains.preview[0])
+    beyond = np.nonzero(steer >= 0.01 * steer.max())[0][-1]
+    assert gains.distances[beyond] < gains.distances[-1]  # below 1 % of the peak before the window ends
+    assert steer[-1] < 0.01 * steer.max()
+
+
+def _lane_change_cost(family, speed, preview_time, weights):
+    plant = family.at(speed)
+    q, r = weight_matrices(plant, weights)
+    controller = design_preview(family, weights, 0.02, preview_time, limits={})
+    manoeuvre = lane_change(speed)
+    run = simulate_linear(plant, controller, manoeuvre.path.curvature_at, manoeuvre.duration + 3.0)
+    x, u = run.states, run.inputs[:3]
+    return 0.02 * (np.einsum("ik,ij,jk->", x, q, x) + np.einsum("ik,ij,jk->", u, r, u))
+
+
+def test_preview_needed_grows_with_speed(family):
+    weights = LQRWeights.preset("medium")
+    lengths = np.array([0.0, 0.25, 0.5, 0.75, 1.0, 1.25, 1.5, 2.0, 3.0])
+    needed = []
+    for speed in (10.0, 20.0, 30.0):
+        costs = np.array([_lane_change_cost(family, speed, t, weights) for t in lengths])
+        assert np.all(np.diff(costs) <= 1e-9 * costs[0])  # more preview never costs more
+        needed.append(speed * lengths[np.nonzero(costs <= PREVIEW_NEEDED_COST_RATIO * costs[-1])[0][0]])
+    assert needed[0] < needed[1] < needed[2]  # metres of preview needed
+
+
+@pytest.mark.parametrize("controller", ["lqr", "preview"])
+def test_closed_loop_is_stable_at_every_grid_speed(family, controller):
+    for plant in family.plants:
+        weights = LQRWeights.preset("medium")
+        discrete = control.c2d(plant, 0.02, method="zoh")
+        inputs = [list(discrete.input_labels).index(n) for n in ("steer_torque", "torso_torque", "pelvis_force")]
+        b = np.asarray(discrete.B)[:, inputs]
+        gain = lqr_gain(plant, weights, 0.02) if controller == "lqr" else preview_gains(plant, weights, 0.02, 1.0).state
+        radius = np.max(np.abs(np.linalg.eigvals(np.asarray(discrete.A) - b @ gain)))
+        assert radius < 1.0, (plant.speed, radius)
+
+
+def test_scheduled_gains_interpolate(family):
+    controller = design_lqr(family, "medium", 0.01)
+    low, high = controller.gain_at(20.0), controller.gain_at(22.5)
+    np.testing.assert_allclose(controller.gain_at(21.25), 0.5 * (low + high))
+
+
+@pytest.mark.parametrize("speed", [10.0, 20.0, 30.0])
+def test_preview_beats_lqr_on_the_linear_lane_change(family, speed):
+    manoeuvre = lane_change(speed)
+    plant = family.at(speed)
+    runs = {name: simulate_linear(plant, controller, manoeuvre.path.curvature_at, manoeuvre.duration + 3.0)
+            for name, controller in (("lqr", design_lqr(family, "medium", 0.01)),
+                                     ("preview", design_preview(family, "medium", 0.02, 2.0)))}
+    lqr, preview = runs["lqr"].metrics(), runs["preview"].metrics()
+    assert preview["lateral_error_rms"] < 0.2 * lqr["lateral_error_rms"]
+    assert preview["steer_torque_peak"] <= lqr["steer_torque_peak"]
+    assert preview["steer_torque_peak"] <= 60.0  # within the default rider limit
+
+
+def test_integral_action_removes_the_steady_error_on_a_circle(family):
+    plant = family.at(20.0)
+    for integral in (False, True):
+        controller = design_lqr(family, "medium", 0.01, integral=integral)
+        run = simulate_linear(plant, controller, lambda s: 1.0 / 200.0, 20.0)
+        final = abs(run.signal("lateral_error")[-1])
+        if integral:
+            assert final < 1e-3
+        else:
+            assert final > 1e-2
+
+
+def test_weights_are_checked(family):
+    with pytest.raises(DesignError, match="not a state"):
+        lqr_gain(family.at(20.0), LQRWeights({"rol": 1.0}, {"steer_torque": 1, "torso_torque": 1, "pelvis_force": 1}))
+    with pytest.raises(DesignError, match="positive weight"):
+        lqr_gain(family.at(20.0), LQRWeights({"roll": 1.0}, {"steer_torque": 1}))
+    with pytest.raises(DesignError, match="preset"):
+        LQRWeights.preset("tightest")
