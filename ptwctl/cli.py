@@ -63,8 +63,10 @@ def build_parser() -> argparse.ArgumentParser:
 
     from .analysis.cli import add_analysis_commands
     from .plant.cli import add_plant_commands
+    from .validation.cli import add_validation_commands
     add_plant_commands(commands)
     add_analysis_commands(commands)
+    add_validation_commands(commands)
     return parser
 
 

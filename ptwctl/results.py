@@ -29,7 +29,7 @@ def write_result_folder(folder: str | Path, files: Mapping[str, str | bytes], fo
     folder : path
         The result folder; its parent is created if needed.
     files : mapping
-        File names (no sub-folders) and their contents.
+        File names (relative, sub-folders allowed: ``runs/a.csv``) and their contents.
     force : bool
         Replace an existing folder.
 
@@ -46,7 +46,11 @@ def write_result_folder(folder: str | Path, files: Mapping[str, str | bytes], fo
     try:
         for name, content in files.items():
             mode = "wb" if isinstance(content, bytes) else "w"
-            with open(staging / name, mode) as handle:
+            target = staging / name
+            if staging.resolve() not in target.resolve().parents:
+                raise ValueError(f"result file name {name!r} leaves the result folder")
+            target.parent.mkdir(parents=True, exist_ok=True)
+            with open(target, mode) as handle:
                 handle.write(content)
         if folder.exists():
             old = Path(tempfile.mkdtemp(prefix=f".{folder.name}.old.", dir=folder.parent))

@@ -19,10 +19,12 @@ from pathlib import Path
 
 import casadi as ca
 
-__all__ = ["cache_dir", "compiled_functions", "DERIVATION_VERSION"]
+__all__ = ["cache_dir", "compiled_functions", "DERIVATION_VERSION", "EVENT_OUTPUTS"]
 
 #: Bump when the derivation changes, so stale compiled code is never reused.
-DERIVATION_VERSION = 1
+DERIVATION_VERSION = 2
+#: The outputs the event check needs, compiled as a small function of their own.
+EVENT_OUTPUTS = ("front_load_unclipped", "rear_load_unclipped")
 
 
 def cache_dir() -> Path:
@@ -47,8 +49,11 @@ def _key(params, options) -> str:
 def _functions(symbolic) -> list[ca.Function]:
     x, u, p = symbolic["x"], symbolic["u"], symbolic["p"]
     xdot, y = ca.cse(symbolic["xdot"]), ca.cse(symbolic["y"])
+    names = symbolic["output_names"]
+    events = ca.cse(ca.vertcat(*[symbolic["y"][names.index(n)] for n in EVENT_OUTPUTS]))
     return [ca.Function("ptw_rhs", [x, u, p], [xdot], ["x", "u", "p"], ["xdot"]),
-            ca.Function("ptw_outputs", [x, u, p], [y], ["x", "u", "p"], ["y"])]
+            ca.Function("ptw_outputs", [x, u, p], [y], ["x", "u", "p"], ["y"]),
+            ca.Function("ptw_events", [x, u, p], [events], ["x", "u", "p"], ["events"])]
 
 
 def _compile(functions, folder: Path, compiler: str) -> Path:
@@ -72,7 +77,7 @@ def _compile(functions, folder: Path, compiler: str) -> Path:
 
 
 def compiled_functions(params, options, compile="auto"):
-    """``(rhs, outputs, symbolic, is_compiled)`` for a parameter set and options.
+    """``(rhs, outputs, events, symbolic, is_compiled)`` for a parameter set and options.
 
     Parameters
     ----------
@@ -88,7 +93,7 @@ def compiled_functions(params, options, compile="auto"):
     if compile is True and compiler is None:
         warnings.warn("no C compiler found: the model runs uncompiled", RuntimeWarning, stacklevel=3)
     if compiler is None:
-        return functions[0], functions[1], symbolic, False
+        return (*functions, symbolic, False)
     folder = cache_dir() / _key(params, options)
     library = folder / "ptw_model.so"
     try:
@@ -99,5 +104,5 @@ def compiled_functions(params, options, compile="auto"):
         if compile is True:
             raise
         warnings.warn(f"compiling the model failed ({exc}); it runs uncompiled", RuntimeWarning, stacklevel=3)
-        return functions[0], functions[1], symbolic, False
-    return loaded[0], loaded[1], symbolic, True
+        return (*functions, symbolic, False)
+    return (*loaded, symbolic, True)

@@ -144,6 +144,8 @@ class Model:
         ``xdot = rhs(x, u, p)``, compiled C where a compiler is available.
     outputs : casadi.Function
         ``y = outputs(x, u, p)`` with ``output_names``.
+    events : casadi.Function
+        The unclipped radial tyre loads (front, rear) for the lift-off check, small and fast.
     symbolic : dict
         The SX expressions (``x, u, p, xdot, y``) for exact jacobians.
     compiled : bool
@@ -158,6 +160,7 @@ class Model:
     parameter_names: tuple
     rhs: ca.Function
     outputs: ca.Function
+    events: ca.Function
     symbolic: dict
     compiled: bool = False
     default_parameters: np.ndarray = None
@@ -519,9 +522,9 @@ def build_model(params: ParameterSet | str = "sport", options: ModelOptions | No
     if isinstance(params, str):
         params = load_parameters(params)
     options = options or ModelOptions()
-    rhs, outputs, symbolic, is_compiled = compiled_functions(params, options, compile)
+    rhs, outputs, events, symbolic, is_compiled = compiled_functions(params, options, compile)
     return Model(params=params, options=options, state_names=symbolic["state_names"],
                  input_names=INPUT_NAMES, output_names=symbolic["output_names"],
-                 parameter_names=PARAMETER_NAMES, rhs=rhs, outputs=outputs, symbolic=symbolic,
+                 parameter_names=PARAMETER_NAMES, rhs=rhs, outputs=outputs, events=events, symbolic=symbolic,
                  compiled=is_compiled,
                  default_parameters=np.array([params["environment"]["road_friction"]]))

@@ -15,7 +15,8 @@ import numpy as np
 from ..errors import ParameterError
 from .path import Path, path_from_curvature, path_from_offsets
 
-__all__ = ["Manoeuvre", "lane_change", "MANOEUVRES", "manoeuvre"]
+__all__ = ["Manoeuvre", "lane_change", "double_lane_change", "slalom", "steady_turn", "curve_90", "s_chicane",
+           "random_road", "MANOEUVRES", "manoeuvre", "default_speed"]
 
 
 @dataclass(frozen=True)
@@ -55,11 +56,108 @@ def lane_change(speed: float = 20.0, offset: float = 3.5, length: float = 40.0, 
     return Manoeuvre("lane_change", path, float(speed))
 
 
-MANOEUVRES = {"lane_change": lane_change}
+def double_lane_change(speed: float = 10.0, offset: float = 3.5, lead: float = 30.0, tail: float = 40.0,
+                       half_width: float = 1.75) -> Manoeuvre:
+    """MotorcycleLib's closed-loop moose profile (distance -> offset: 0 -> 0, 12 -> 0, 25.95 -> 3.5,
+    36.95 -> 3.5, 50.89 -> 0, 62.89 -> 0), cosine transitions, after ``lead`` m of straight."""
+    def profile(x):
+        u = x - lead
+        return _cosine_step(u, 12.0, 13.95, offset) - _cosine_step(u, 36.95, 13.94, offset)
+    path = path_from_offsets(profile, lead + 62.89 + tail, "double lane change", half_width)
+    return Manoeuvre("double_lane_change", path, float(speed))
 
 
-def manoeuvre(name: str, speed: float) -> Manoeuvre:
-    """A manoeuvre of the library by name at ``speed`` (m/s)."""
+def slalom(speed: float = 12.0, amplitude: float = 1.0, wavelength: float = 40.0, periods: int = 3,
+           lead: float = 30.0, tail: float = 40.0, half_width: float = 1.0) -> Manoeuvre:
+    """A sinusoidal slalom of ``periods`` wavelengths, faded in and out over half a wavelength."""
+    span = periods * wavelength
+
+    def profile(x):
+        u = np.clip(x - lead, 0.0, span)
+        fade = np.minimum(_cosine_step(u, 0.0, wavelength / 2, 1.0), 1.0 - _cosine_step(u, span - wavelength / 2,
+                                                                                          wavelength / 2, 1.0))
+        return amplitude * np.sin(2 * np.pi * u / wavelength) * fade
+    path = path_from_offsets(profile, lead + span + tail, "slalom", half_width)
+    return Manoeuvre("slalom", path, float(speed))
+
+
+def _curvature_program(segments):
+    """Piecewise curvature from (length, start curvature, end curvature) segments, linear within each."""
+    ends = np.cumsum([0.0] + [seg[0] for seg in segments])
+
+    def kappa(s):
+        s = np.asarray(s, float)
+        out = np.zeros_like(s)
+        for (length, k0, k1), start in zip(segments, ends[:-1]):
+            inside = (s >= start) & (s <= start + length)
+            out[inside] = k0 + (k1 - k0) * (s[inside] - start) / length
+        return out
+    return kappa, float(ends[-1])
+
+
+def steady_turn(speed: float = 15.0, radius: float = 50.0, angle: float = np.pi, lead: float = 20.0,
+                ramp: float = 20.0, half_width: float = 1.75) -> Manoeuvre:
+    """A steady turn of ``radius`` m (positive left) through ``angle`` rad, entered by a clothoid."""
+    kappa = 1.0 / radius
+    arc = abs(angle * radius) - ramp / 2
+    program, length = _curvature_program([(lead, 0, 0), (ramp, 0, kappa), (arc, kappa, kappa), (10.0, kappa, kappa)])
+    return Manoeuvre("steady_turn", path_from_curvature(program, length, "steady turn", half_width), float(speed))
+
+
+def curve_90(speed: float = 10.0, radius: float = 25.0, lead: float = 45.0, ramp: float = 6.0, tail: float = 30.0,
+             half_width: float = 1.75) -> Manoeuvre:
+    """MotorcycleLib's 90 degree curve: R = 25 m, entered and left over 6 m ramps."""
+    kappa = 1.0 / radius
+    arc = np.pi / 2 * radius - ramp
+    program, length = _curvature_program([(lead, 0, 0), (ramp, 0, kappa), (arc, kappa, kappa), (ramp, kappa, 0),
+                                          (tail, 0, 0)])
+    return Manoeuvre("curve_90", path_from_curvature(program, length, "90 deg curve", half_width), float(speed))
+
+
+def s_chicane(speed: float = 6.0, radius: float = 11.0, lead: float = 21.0, ramp: float = 3.0, arc: float = 14.0,
+              tail: float = 30.0, half_width: float = 1.5) -> Manoeuvre:
+    """An S-chicane of two opposite R = 11 m arcs (MotorcycleLib's radius and ramps)."""
+    kappa = 1.0 / radius
+    program, length = _curvature_program([(lead, 0, 0), (ramp, 0, kappa), (arc, kappa, kappa), (2 * ramp, kappa, -kappa),
+                                          (arc, -kappa, -kappa), (ramp, -kappa, 0), (tail, 0, 0)])
+    return Manoeuvre("s_chicane", path_from_curvature(program, length, "S-chicane", half_width), float(speed))
+
+
+def random_road(speed: float = 15.0, length: float = 300.0, peak_offset: float = 2.0, seed: int = 1,
+                lead: float = 30.0, half_width: float = 1.75) -> Manoeuvre:
+    """Sharp & Valtetsiotis' random road: 200 random offsets over ``length`` m, mean removed, a 7th-order
+    Butterworth low-pass (normalised cut-off 0.05, zero phase), scaled to ``peak_offset`` m."""
+    from scipy.interpolate import CubicSpline
+    from scipy.signal import butter, sosfiltfilt
+    rng = np.random.default_rng(seed)
+    samples = rng.normal(size=200)
+    samples -= samples.mean()
+    smooth = sosfiltfilt(butter(7, 0.05, output="sos"), samples)
+    smooth *= peak_offset / np.max(np.abs(smooth))
+    stations = lead + np.linspace(0.0, length, samples.size)
+    fade = _cosine_step(stations, lead, 30.0, 1.0) * (1 - _cosine_step(stations, lead + length - 30.0, 30.0, 1.0))
+    spline = CubicSpline(np.concatenate([[0.0], stations, [lead + length + 30.0]]),
+                         np.concatenate([[0.0], smooth * fade, [0.0]]), bc_type="clamped")
+    path = path_from_offsets(lambda x: spline(x), lead + length + 30.0, "random road", half_width)
+    return Manoeuvre("random_road", path, float(speed))
+
+
+MANOEUVRES = {"lane_change": lane_change, "double_lane_change": double_lane_change, "slalom": slalom,
+              "steady_turn": steady_turn, "curve_90": curve_90, "s_chicane": s_chicane, "random_road": random_road}
+
+
+def default_speed(name: str) -> float:
+    """The speed a manoeuvre is ridden at by default (m/s)."""
+    import inspect
     if name not in MANOEUVRES:
         raise ParameterError(f"manoeuvre {name!r}: unknown; choose from {', '.join(MANOEUVRES)}")
-    return MANOEUVRES[name](speed=speed)
+    return float(inspect.signature(MANOEUVRES[name]).parameters["speed"].default)
+
+
+def manoeuvre(name: str, speed: float | None = None) -> Manoeuvre:
+    """A manoeuvre of the library by name at ``speed`` (m/s; its default when omitted)."""
+    if name not in MANOEUVRES:
+        raise ParameterError(f"manoeuvre {name!r}: unknown; choose from {', '.join(MANOEUVRES)}")
+    if speed is not None and not (np.isfinite(speed) and speed > 0):
+        raise ParameterError(f"speed {speed!r}: a manoeuvre needs a positive speed in m/s")
+    return MANOEUVRES[name](speed=default_speed(name) if speed is None else speed)

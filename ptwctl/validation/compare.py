@@ -1,0 +1,159 @@
+"""Controllers x manoeuvres x speeds on the full nonlinear plant: runs, a table, figures, a result folder."""
+
+from __future__ import annotations
+
+import io
+import math
+import sys
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..errors import ParameterError
+from ..params import ParameterSet, echo_toml
+from ..plant.model import Model
+from ..plant.schedule import plant_family
+from .closed_loop import ClosedLoopRun, LoopOptions, run_closed_loop
+from .controllers import CONTROLLER_NAMES, make_controller, speed_grid
+from .manoeuvres import manoeuvre
+from .metrics import METRIC_NAMES, run_metrics
+
+__all__ = ["Comparison", "compare", "TABLE_COLUMNS"]
+
+#: Columns of the printed and Markdown table.
+TABLE_COLUMNS = (("controller", "controller", "{}"), ("manoeuvre", "manoeuvre", "{}"), ("speed_mps", "v m/s", "{:g}"),
+                 ("status", "status", "{}"), ("lateral_error_rms_m", "e RMS m", "{:.3f}"),
+                 ("lateral_error_max_m", "e max m", "{:.3f}"), ("steer_torque_peak_nm", "tau peak N m", "{:.1f}"),
+                 ("steer_torque_rms_nm", "tau RMS N m", "{:.1f}"), ("roll_peak_deg", "roll peak deg", "{:.1f}"),
+                 ("koch_index_nsdeg", "Koch N s/deg", "{:.3f}"), ("solve_time_mean_ms", "solve ms", "{:.2f}"),
+                 ("real_time_factor", "x real time", "{:.1f}"))
+
+
+@dataclass
+class Comparison:
+    """The outcome of :func:`compare`.
+
+    Attributes
+    ----------
+    rows : list of dict
+        One per run: controller, manoeuvre, speed and every metric.
+    runs : list of ClosedLoopRun
+    """
+
+    rows: list = field(default_factory=list)
+    runs: list = field(default_factory=list)
+
+    def table(self, markdown: bool = False) -> str:
+        """The comparison table as aligned text or Markdown."""
+        header = [title for _, title, _ in TABLE_COLUMNS]
+        body = []
+        for row in self.rows:
+            cells = []
+            for key, _, fmt in TABLE_COLUMNS:
+                value = row[key]
+                cells.append("nan" if isinstance(value, float) and math.isnan(value) else fmt.format(value))
+            body.append(cells)
+        if markdown:
+            lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+            return "\n".join(lines + ["| " + " | ".join(cells) + " |" for cells in body]) + "\n"
+        widths = [max(len(h), *(len(c[i]) for c in body)) if body else len(h) for i, h in enumerate(header)]
+        lines = ["  ".join(h.ljust(w) for h, w in zip(header, widths))]
+        lines += ["  ".join(c.ljust(w) for c, w in zip(cells, widths)) for cells in body]
+        return "\n".join(lines) + "\n"
+
+    def csv(self) -> str:
+        """``results.csv``: a row per run, every metric."""
+        keys = ["controller", "manoeuvre", "speed_mps", *METRIC_NAMES, "message"]
+        lines = [",".join(keys)]
+        for row in self.rows:
+            lines.append(",".join(_csv_cell(row[k]) for k in keys))
+        return "\n".join(lines) + "\n"
+
+
+def _csv_cell(value) -> str:
+    if isinstance(value, str):
+        return '"' + value.replace('"', "'") + '"' if ("," in value or " " in value) else value
+    if isinstance(value, float):
+        return f"{value:.6g}"
+    return str(value)
+
+
+def _timeseries(run: ClosedLoopRun) -> str:
+    names = ["time", "x", "y", "s", "lateral_error", "heading_error"]
+    columns = [run.time, run.path["x"], run.path["y"], run.path["s"], run.path["lateral_error"],
+               run.path["heading_error"]]
+    for name in ("roll", "roll_rate", "steer", "yaw_rate", "forward_velocity", "lateral_velocity", "pelvis_offset",
+                 "torso_lean"):
+        if name in run.state_names:
+            names.append(name)
+            columns.append(run.signal(name))
+    for name in ("steer_torque", "torso_torque", "pelvis_force", "drive_torque"):
+        names.append(name)
+        columns.append(run.signal(name))
+    buffer = io.StringIO()
+    np.savetxt(buffer, np.column_stack(columns), delimiter=",", header=",".join(names), comments="", fmt="%.8g")
+    return buffer.getvalue()
+
+
+def _progress(text: str, stream) -> None:
+    if stream is not None:
+        stream.write(text)
+        stream.flush()
+
+
+def compare(model: Model, controllers=CONTROLLER_NAMES, manoeuvres=("lane_change",), speeds=None,
+            options: LoopOptions | None = None, progress=sys.stderr) -> Comparison:
+    """Run every controller on every manoeuvre at every speed on the full plant.
+
+    Parameters
+    ----------
+    model : Model
+    controllers : sequence of str
+        Names from ``CONTROLLER_NAMES``.
+    manoeuvres : sequence of str
+        Names from ``ptwctl.validation.manoeuvres.MANOEUVRES``.
+    speeds : sequence of float, optional
+        m/s; each manoeuvre's default speed when omitted.
+    options : LoopOptions, optional
+    progress : text stream or None
+        Where the progress bar goes.
+
+    Returns
+    -------
+    Comparison
+    """
+    for name in controllers:
+        if name not in CONTROLLER_NAMES:
+            raise ParameterError(f"controller {name!r}: unknown; choose from {', '.join(CONTROLLER_NAMES)}")
+    cases = [(m, None if speeds is None else float(v)) for m in manoeuvres for v in (speeds or [None])]
+    rides = [manoeuvre(m, v) for m, v in cases]
+    family = plant_family(model, speed_grid([r.speed for r in rides]))
+    built = {name: make_controller(name, model, family) for name in controllers}
+    result = Comparison()
+    total, done = len(rides) * len(controllers), 0
+    for ride in rides:
+        for name in controllers:
+            start = time.perf_counter()
+            run = run_closed_loop(model, built[name], ride, options, name=name)
+            done += 1
+            filled = int(24 * done / total)
+            _progress(f"\r[{'#' * filled}{'.' * (24 - filled)}] {done}/{total} {name} {ride.name} "
+                      f"{ride.speed:g} m/s: {run.status} ({time.perf_counter() - start:.1f} s)   ", progress)
+            row = {"controller": name, "manoeuvre": ride.name, "speed_mps": ride.speed, **run_metrics(run),
+                   "message": run.message}
+            result.rows.append(row)
+            result.runs.append(run)
+    _progress("\n", progress)
+    return result
+
+
+def result_files(comparison: Comparison, params: ParameterSet) -> dict:
+    """The files of a comparison's result folder (see :func:`ptwctl.results.write_result_folder`)."""
+    from .report import comparison_figures
+    files = {"results.csv": comparison.csv(), "table.md": comparison.table(markdown=True),
+             "params.toml": echo_toml(params)}
+    for run in comparison.runs:
+        files[f"runs/{run.controller_name}_{run.manoeuvre.name}_{run.manoeuvre.speed:g}mps.csv"] = _timeseries(run)
+    files.update(comparison_figures(comparison))
+    return files

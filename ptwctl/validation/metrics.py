@@ -1,0 +1,65 @@
+"""Metrics of a closed-loop run (CONTROL.md list), in SI units unless the name says otherwise."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .closed_loop import ClosedLoopRun
+
+__all__ = ["run_metrics", "METRIC_NAMES"]
+
+#: Keys of :func:`run_metrics`, in table order.
+METRIC_NAMES = (
+    "status", "end_time_s", "lateral_error_rms_m", "lateral_error_max_m", "lane_violation_max_m",
+    "steer_torque_peak_nm", "steer_torque_rms_nm", "steer_effort_n2m2s", "roll_peak_deg", "roll_rate_peak_degps",
+    "torso_lean_peak_deg", "pelvis_offset_peak_m", "koch_index_nsdeg", "solve_time_mean_ms", "solve_time_max_ms",
+    "fallback_steps", "real_time_factor",
+)
+
+
+def _peak(values) -> float:
+    return float(np.max(np.abs(values))) if np.size(values) else 0.0
+
+
+def run_metrics(run: ClosedLoopRun) -> dict:
+    """The metrics of one run.
+
+    Lateral error RMS and max (m) over the run; the largest excursion beyond
+    the lane's half width (m, 0 when it stays in); peak and RMS steer torque
+    (N m) and its effort ``int tau^2 dt``; peak roll and roll rate; peak rider
+    torso lean and pelvis offset; the Koch index (peak steer torque over speed
+    times peak roll rate in deg/s, N s/deg); controller solve time per step;
+    steps where an MPC fell back to its LQR; the real-time factor of the run.
+    """
+    dt = float(np.median(np.diff(run.time))) if run.time.size > 1 else 0.0
+    error = run.signal("lateral_error")
+    torque = run.signal("steer_torque")
+    roll_rate = run.signal("roll_rate")
+    speed = run.manoeuvre.speed
+    koch = _peak(torque) / (speed * math.degrees(_peak(roll_rate))) if _peak(roll_rate) > 0 else float("nan")
+
+    def peak_of(name, scale=1.0):
+        return _peak(run.signal(name)) * scale if name in run.state_names else 0.0
+
+    fallbacks = sum(1 for info in run.controller_log if info.get("fallback"))
+    return {
+        "status": run.status,
+        "end_time_s": float(run.end_time),
+        "lateral_error_rms_m": float(np.sqrt(np.mean(error ** 2))) if error.size else float("nan"),
+        "lateral_error_max_m": _peak(error),
+        "lane_violation_max_m": max(0.0, _peak(error) - run.manoeuvre.path.half_width),
+        "steer_torque_peak_nm": _peak(torque),
+        "steer_torque_rms_nm": float(np.sqrt(np.mean(torque ** 2))) if torque.size else 0.0,
+        "steer_effort_n2m2s": float(np.sum(torque ** 2) * dt),
+        "roll_peak_deg": peak_of("roll", 180 / math.pi),
+        "roll_rate_peak_degps": peak_of("roll_rate", 180 / math.pi),
+        "torso_lean_peak_deg": peak_of("torso_lean", 180 / math.pi),
+        "pelvis_offset_peak_m": peak_of("pelvis_offset"),
+        "koch_index_nsdeg": koch,
+        "solve_time_mean_ms": float(np.mean(run.solve_times) * 1e3) if run.solve_times.size else 0.0,
+        "solve_time_max_ms": float(np.max(run.solve_times) * 1e3) if run.solve_times.size else 0.0,
+        "fallback_steps": fallbacks,
+        "real_time_factor": float(run.end_time / run.wall_time) if run.wall_time > 0 else float("nan"),
+    }
