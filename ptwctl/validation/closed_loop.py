@@ -63,6 +63,9 @@ class LoopOptions:
         present, the path errors and the speed).
     extra_time : float
         Seconds run after the end of the path.
+    initial_offsets : dict
+        ``state name -> value`` added to the straight-running trim at the start
+        (e.g. a roll disturbance).
     """
 
     plant_step: float = 1e-3
@@ -74,6 +77,7 @@ class LoopOptions:
     fall_roll: float = math.radians(65.0)
     measured: tuple | None = None
     extra_time: float = 2.0
+    initial_offsets: dict = field(default_factory=dict)
 
 
 @dataclass
@@ -164,6 +168,10 @@ def run_closed_loop(model: Model, controller: Controller, manoeuvre: Manoeuvre,
     speed = manoeuvre.speed
     trim = trim_straight(model, speed)
     x = trim.state.copy()
+    for name, value in options.initial_offsets.items():
+        if name not in model.state_names:
+            raise SimulationError(f"initial_offsets.{name}: not a state; states: {', '.join(model.state_names)}")
+        x[model.state_names.index(name)] += value
     drive_trim = trim.value("drive_torque")
     control_inputs = list(controller.input_names)
     measured = options.measured or tuple(n for n in MEASURED_STATES if n in model.state_names) + (

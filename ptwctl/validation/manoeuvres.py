@@ -136,8 +136,9 @@ def random_road(speed: float = 15.0, length: float = 300.0, peak_offset: float =
     smooth *= peak_offset / np.max(np.abs(smooth))
     stations = lead + np.linspace(0.0, length, samples.size)
     fade = _cosine_step(stations, lead, 30.0, 1.0) * (1 - _cosine_step(stations, lead + length - 30.0, 30.0, 1.0))
-    spline = CubicSpline(np.concatenate([[0.0], stations, [lead + length + 30.0]]),
-                         np.concatenate([[0.0], smooth * fade, [0.0]]), bc_type="clamped")
+    straight = np.arange(0.0, lead - 1e-9, 5.0)  # zero knots: the lead-in is straight
+    spline = CubicSpline(np.concatenate([straight, stations, [lead + length + 30.0]]),
+                         np.concatenate([np.zeros(straight.size), smooth * fade, [0.0]]), bc_type="clamped")
     path = path_from_offsets(lambda x: spline(x), lead + length + 30.0, "random road", half_width)
     return Manoeuvre("random_road", path, float(speed))
 

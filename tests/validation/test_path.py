@@ -1,0 +1,47 @@
+"""Reference paths: geometry against closed forms, projection."""
+
+import numpy as np
+import pytest
+
+from ptwctl.validation.manoeuvres import MANOEUVRES, lane_change, manoeuvre
+from ptwctl.validation.path import path_from_curvature, path_from_offsets
+
+
+def test_circle_from_curvature_closes():
+    radius = 20.0
+    path = path_from_curvature(lambda s: np.full_like(s, 1.0 / radius), 2 * np.pi * radius, step=0.01)
+    assert path.x[-1] == pytest.approx(0.0, abs=1e-4) and path.y[-1] == pytest.approx(0.0, abs=1e-4)
+    assert np.max(np.hypot(path.x, path.y - radius) - radius) == pytest.approx(0.0, abs=1e-4)
+
+
+def test_lane_change_curvature_peak_is_the_cosine_closed_form():
+    ride = lane_change(20.0, offset=3.5, length=40.0)
+    # y = d/2 (1 - cos(pi x / L)): peak y'' = d/2 (pi/L)^2, slope small so curvature ~ y''
+    assert np.max(ride.path.curvature) == pytest.approx(1.75 * (np.pi / 40.0) ** 2, rel=1e-3)
+    assert ride.path.y[-1] == pytest.approx(3.5)
+
+
+@pytest.mark.parametrize("name", list(MANOEUVRES))
+def test_every_manoeuvre_is_smooth_and_starts_straight(name):
+    ride = manoeuvre(name)
+    path = ride.path
+    assert path.heading[0] == pytest.approx(0.0, abs=1e-4) and abs(path.curvature[0]) < 1e-4
+    assert np.max(np.abs(np.diff(path.heading))) < 0.01  # no heading jumps at 5 cm spacing
+    assert ride.duration > 3.0
+
+
+@pytest.mark.parametrize("offset", [-1.2, 0.0, 0.8])
+def test_projection_gives_signed_distance(offset):
+    path = path_from_offsets(lambda x: 0.1 * x, 100.0)  # a straight line at atan(0.1)
+    heading = np.arctan(0.1)
+    s0 = 40.0
+    px, py = s0 * np.cos(heading) - offset * np.sin(heading), s0 * np.sin(heading) + offset * np.cos(heading)
+    s, lateral, path_heading = path.project(px, py, s0 - 3.0)
+    assert s == pytest.approx(s0, abs=1e-9) and lateral == pytest.approx(offset, abs=1e-9)
+    assert path_heading == pytest.approx(heading, abs=1e-9)
+
+
+def test_projection_beyond_the_end_continues_straight():
+    path = path_from_offsets(lambda x: np.zeros_like(x), 50.0)
+    s, lateral, _ = path.project(60.0, -0.5, 49.0)
+    assert s == pytest.approx(60.0) and lateral == pytest.approx(-0.5)
