@@ -62,10 +62,12 @@ def build_parser() -> argparse.ArgumentParser:
     check.set_defaults(handler=_params_check)
 
     from .analysis.cli import add_analysis_commands
+    from .design.cli import add_design_commands
     from .plant.cli import add_plant_commands
     from .validation.cli import add_validation_commands
     add_plant_commands(commands)
     add_analysis_commands(commands)
+    add_design_commands(commands)
     add_validation_commands(commands)
     return parser
 

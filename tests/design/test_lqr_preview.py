@@ -101,3 +101,17 @@ def test_weights_are_checked(family):
         lqr_gain(family.at(20.0), LQRWeights({"roll": 1.0}, {"steer_torque": 1}))
     with pytest.raises(DesignError, match="preset"):
         LQRWeights.preset("tightest")
+
+
+def test_path_tracking_response_preview_beats_lqr(family):
+    from ptwctl.design.closed_loop_analysis import closed_loop_eigenvalues, path_tracking_response
+    plant = family.at(20.0)
+    preview = design_preview(family, "medium", 0.02, 3.0)
+    lqr = design_lqr(family, "medium", 0.02)
+    frequencies = np.array([0.01, 0.1, 0.3])
+    with_preview = path_tracking_response(plant, preview, frequencies)
+    without = path_tracking_response(plant, lqr, frequencies)
+    assert abs(with_preview[0] - 1.0) < 1e-3  # slow paths are followed exactly
+    assert np.all(np.abs(with_preview - 1.0) < np.abs(without - 1.0))  # preview tracks closer at every frequency
+    eigenvalues = closed_loop_eigenvalues(family, lqr)
+    assert eigenvalues.shape[0] == family.speeds.size and np.all(eigenvalues.real < 0)

@@ -1,0 +1,28 @@
+"""``ptwctl design``: the gains and figures of each controller."""
+
+import json
+
+import numpy as np
+import pytest
+
+from ptwctl.cli import main
+
+
+@pytest.mark.parametrize("kind", ["lqr", "preview"])
+def test_design_writes_gains_and_figures(tmp_path, kind):
+    out = tmp_path / kind
+    assert main(["design", kind, "--speed", "20", "--out", str(out)]) == 0
+    gains = json.loads((out / "gains.json").read_text())
+    assert gains["kind"] == kind and len(gains["speeds"]) == 19
+    arrays = np.load(out / "gains.npz")
+    np.testing.assert_allclose(arrays["state_gain"], gains["state_gain"])
+    for figure in ("closed_loop_eigenvalues.png", "path_tracking_response.png"):
+        assert (out / figure).stat().st_size > 10_000
+    if kind == "preview":
+        assert (out / "preview_gains.png").exists() and (out / "preview_cost.png").exists()
+        assert arrays["preview_gain"].shape[-1] == len(arrays["preview_times"])
+
+
+def test_design_speed_outside_the_grid_exits_2(tmp_path, capsys):
+    assert main(["design", "lqr", "--speed", "80", "--out", str(tmp_path / "x")]) == 2
+    assert "5-50 m/s" in capsys.readouterr().err
