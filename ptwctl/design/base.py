@@ -86,10 +86,13 @@ class Preview:
         """Offset of the path at each preview point from the current path tangent (m, left positive),
         to first order: the double integral of the curvature along the path."""
         d = self.distances
-        kappa = np.asarray(self.curvature)
+        kappa = np.asarray(self.curvature, float)
+        start = d[0] > 0  # integrate from the vehicle (distance 0), holding the first curvature there
+        if start:
+            d, kappa = np.concatenate([[0.0], d]), np.concatenate([kappa[:1], kappa])
         heading = np.concatenate([[0.0], np.cumsum(0.5 * (kappa[1:] + kappa[:-1]) * np.diff(d))])
         offset = np.concatenate([[0.0], np.cumsum(0.5 * (heading[1:] + heading[:-1]) * np.diff(d))])
-        return offset
+        return offset[1:] if start else offset
 
 
 class Controller(ABC):
