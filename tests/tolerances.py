@@ -146,3 +146,70 @@ PREVIEW_STATE_BLOCK_RTOL = 1e-9
 # "Preview needed": the shortest preview whose lane-change cost is within 2 %
 # of the cost with 3 s of preview (the curve is flat to 0.5 % beyond it).
 PREVIEW_NEEDED_COST_RATIO = 1.02
+# --- validation: campaigns
+# Moments of seeded Monte Carlo draws against the distribution's mean and
+# standard deviation, in standard errors of each estimate (sigma/sqrt(n) for
+# the mean, sqrt((m4 - s^4)/(4 n s^2)) for the standard deviation): a correct
+# sampler lands beyond 5 standard errors with probability ~6e-7, and the draws
+# are seeded, so the check is deterministic and still catches a wrong
+# parameterisation (e.g. lognormal mean/std taken as those of log x: ~100 se).
+CAMPAIGN_DRAW_STANDARD_ERRORS = 5.0
+# Draws per moment check: 20 000 make one standard error of the mean 0.7 % of
+# a standard deviation, and cost ~1 ms.
+CAMPAIGN_DRAW_COUNT = 20_000
+# --- design: PID rider -------------------------------------------------------
+# Shipped gains vs the tuning margins (decay 0.3 1/s, damping 0.2): the margins
+# are a soft constraint of the tuning and the optimum sits on them; measured
+# shortfall <= 0.05 % (30 m/s damping 0.19991); 2 % allows re-rounding.
+PID_MARGIN_RTOL = 2e-2
+# Initial roll 0.05 rad on a straight path: the peak |roll| over the run relative
+# to 0.05 (measured 1.009 at 10 and 20 m/s, 1.005 at 30 m/s); 1.1 fails a rider
+# that amplifies the disturbance.
+PID_DISTURBANCE_PEAK_RATIO = 1.1
+# ...and |roll| stays below 1e-3 rad from PID_RECOVERY_TIME on.  The slowest
+# closed-loop mode decays at the required 0.3 1/s (the path integrator's return
+# to the path), so 0.05 rad falls below 1e-3 rad after 11.4, 13.8 and 13.3 s at
+# 10, 20 and 30 m/s, not within the 5 s a faster loop would manage; 16 s leaves
+# ~2 s, a factor e^0.6 = 1.8 of the slowest mode.
+PID_RECOVERY_ROLL = 1e-3
+PID_RECOVERY_TIME = 16.0
+# Largest state entry over 20-25 s relative to 10-15 s: a decay rate >= 0.3 1/s
+# gives e^-3 = 0.05 (measured 0.043, 0.029, 0.074 -- two slow modes beat at
+# 30 m/s); 0.2 still fails a loop slower than 0.16 1/s.
+PID_TAIL_DECAY_RATIO = 0.2
+# The closed-loop matrix (built by applying the controller to unit states) vs
+# simulate_linear: the same products summed in another order, round-off only
+# (measured ~1e-15 of the largest state).
+PID_CLOSED_LOOP_MATRIX_RTOL = 1e-9
+# Lane change 3.5 m over 40 m (lane_change(v), its own duration) with the shipped
+# gains on the linear plant.  Measured max lateral error 0.172, 0.262, 1.507 m
+# and RMS 0.061, 0.111, 0.967 m at 10, 20, 30 m/s; the bounds add ~15 % for
+# updates of the plant model.  At 30 m/s the manoeuvre asks 9.7 m/s^2 (45 deg of
+# lean, 210 N m of steer torque without limits): the rider saturates at 60 N m
+# and falls 1.5 m behind, which the bound documents rather than excuses.
+PID_LANE_CHANGE_MAX_ERROR = {10.0: 0.20, 20.0: 0.30, 30.0: 1.75}
+PID_LANE_CHANGE_RMS_ERROR = {10.0: 0.07, 20.0: 0.13, 30.0: 1.12}
+# ...and 10 s after its end the rider is back on the path: measured |error|
+# 0.0025, 0.0009 and 0.112 m (at 30 m/s still returning from the saturated
+# overshoot at the path integrator's 0.3 1/s).
+PID_LANE_CHANGE_FINAL_ERROR = {10.0: 0.02, 20.0: 0.02, 30.0: 0.25}
+# Steady turn at 2 m/s^2: the lean converges to -atan(v^2 kappa / g) within a
+# few degrees.  The linear plant needs 16-19 % more lean than atan(a/g) (tyre
+# crown radius, rider): measured 1.98, 1.83, 2.19 deg more at 10, 20, 30 m/s.
+PID_STEADY_LEAN_ATOL_DEG = 3.0
+# ...and the path integral drives the lateral error to zero: measured 1e-5 m
+# after 40 s (the slowest mode, 0.3 1/s, leaves e^-12 of the ~0.3 m entry error);
+# a P-only path layer leaves 0.18-0.39 m.
+PID_STEADY_LATERAL_ATOL = 1e-3
+# Anti-windup with a 10 N m steer-torque limit in a lane change (a quarter of
+# the 20 m/s need), 5 s past its end: the largest lean integral with conditional
+# integration relative to that without (measured 0.028 at 20 m/s, 0.032 at
+# 30 m/s); with it the rider ends within PID_ANTI_WINDUP_FINAL_ERROR of the path
+# (measured 0.24 and 0.33 m, still returning), without it the loop runs away
+# (13-24 m and growing), beyond PID_WINDUP_RUNAWAY.
+PID_ANTI_WINDUP_RATIO = 0.1
+PID_ANTI_WINDUP_FINAL_ERROR = 0.5
+PID_WINDUP_RUNAWAY = 5.0
+# Tuning cost of the shipped gains vs SHIPPED_COSTS (quoted to 4 digits:
+# <= 2.2e-4 relative).
+PID_SHIPPED_COST_RTOL = 1e-3

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from ptwctl.validation.manoeuvres import MANOEUVRES, lane_change, manoeuvre
-from ptwctl.validation.path import path_from_curvature, path_from_offsets
+from ptwctl.design.path import path_from_curvature, path_from_offsets
 
 
 def test_circle_from_curvature_closes():

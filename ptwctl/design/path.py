@@ -1,5 +1,8 @@
 """A planar reference path by arc length: position, heading and curvature, and projection onto it.
 
+Shared by the design stage (preview, the PID rider's training road) and by
+validation (the manoeuvres).
+
 Paths are sampled densely (default every 0.05 m) from either a lateral-offset
 profile ``y(x)`` (lane changes, slaloms) or a curvature profile ``kappa(s)``
 (curves, chicanes); between samples they are interpolated linearly.  Beyond its
