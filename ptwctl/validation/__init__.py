@@ -5,7 +5,7 @@ from .compare import Comparison, compare
 from .controllers import CONTROLLER_NAMES, make_controller
 from .manoeuvres import MANOEUVRES, Manoeuvre, manoeuvre
 from .metrics import METRIC_NAMES, run_metrics
-from .path import Path, path_from_curvature, path_from_offsets
+from ..design.path import Path, path_from_curvature, path_from_offsets
 from .validate import STANDARD_MANOEUVRES, validate
 
 __all__ = [

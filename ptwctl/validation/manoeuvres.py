@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import ParameterError
-from .path import Path, path_from_curvature, path_from_offsets
+from ..design.path import Path, path_from_curvature, path_from_offsets
 
 __all__ = ["Manoeuvre", "lane_change", "double_lane_change", "slalom", "steady_turn", "curve_90", "s_chicane",
            "random_road", "MANOEUVRES", "manoeuvre", "default_speed"]
