@@ -41,24 +41,50 @@ Decision variables (sparse formulation): the predicted states
 
 :math:`P_f` is the Riccati solution (DARE) of the infinite-horizon problem
 with the same weights on the plant augmented by the previous steer torque,
-:math:`z_{k+1} = [[A, 0], [0, 0]] z_k + [B; e_\tau^T] u_k`, whose stage cost
-:math:`z^T \mathrm{diag}(Q, \rho) z + u^T (R + \rho e_\tau e_\tau^T) u - 2 \rho
-\tau_{-1} \tau` has a cross term.  So without active constraints and with no
-curvature beyond the horizon the first move is the infinite-horizon optimal
-preview (Sharp's LQR with a shift register of curvature samples) exactly, for
-any N.  The lane penalty is an exact L1 penalty: if
-:math:`\lambda` exceeds the largest multiplier of the hard lane constraint,
-the soft problem's solution is the hard problem's whenever that is feasible,
-and otherwise the lane violation is as small as the other constraints allow.
+:math:`z = (x, \tau_{-1})`, :math:`z_{k+1} = \bar A z_k + \bar B u_k + \bar E \kappa_k`
+with :math:`\bar A = \mathrm{diag}(A, 0)`, :math:`\bar B = [B; e_\tau^T]`, whose stage cost
+:math:`z^T \bar Q z + u^T \bar R u + 2 z^T \bar N u` (:math:`\bar Q = \mathrm{diag}(Q, \rho)`,
+:math:`\bar R = R + \rho e_\tau e_\tau^T`, :math:`\bar N = -\rho e_{n+1} e_\tau^T`) has a cross
+term.  ``K`` is its gain, :math:`W = \bar R + \bar B^T P_f \bar B = L L^T`.  So without
+active constraints and with no curvature beyond the horizon the first move is
+the infinite-horizon optimal preview (Sharp's LQR with a shift register of
+curvature samples) exactly, for any N.  The lane penalty is an exact L1
+penalty: if :math:`\lambda` exceeds the largest multiplier of the hard lane
+constraint, the soft problem's solution is the hard problem's whenever that is
+feasible, and otherwise the lane violation is as small as the other
+constraints allow.
 
-OSQP solves :math:`\min \tfrac12 z^T P z + q^T z` s.t. :math:`l \le A z \le u`
-with ``P = 2 H`` for the quadratic cost above.  The structure (sparsity) is
-built once, at construction; each step updates only ``q`` (the previous steer
-torque), ``l`` and ``u`` (measurement, previewed curvature, the rate bounds
-about the previous input); when the speed moves more than ``speed_tolerance``
-from the plant in use, the matrix values (``Px``, ``Ax``: the dynamics and the
-terminal cost at the new speed) are updated with the same sparsity pattern.
-The solver is warm started with the previous solution shifted by one sample.
+The same QP as OSQP solves it
+-----------------------------
+OSQP (ADMM) converges slowly on the QP as written: the terminal cost's
+eigenvalues span 12 decades and most states carry no cost.  The problem is
+rewritten exactly, keeping the sparse structure (states and inputs as
+variables, dynamics as equalities):
+
+* pre-stabilised inputs :math:`u_k = v_k - K z_k`, so the predicted dynamics
+  are :math:`z_{k+1} = (\bar A - \bar B K) z_k + \bar B v_k + \bar E \kappa_k`;
+* the cost as a sum of squares.  With :math:`V_k(z) = z^T P_f z + 2 h_k^T z + c_k`
+  the optimal cost-to-go, every feasible trajectory has
+  :math:`J = V_0(z_0) + \sum_k |L^T (v_k - v^*_k)|^2`, where
+  :math:`v^*_k = -\sum_{j \ge 0} G_j \kappa_{k+j}` is the unconstrained optimum
+  (:math:`G_j = W^{-1} \bar B^T (\bar A - \bar B K)^{T j} P_f \bar E`, the preview
+  feed-forward).  So :math:`P = 2 I` on :math:`\tilde v_k = L^T v_k` and zero
+  elsewhere, and :math:`q = -2 \tilde v^*` carries the preview;
+* scaled states :math:`z = \mathrm{diag}(\sigma) \tilde z`,
+  :math:`\sigma_i = 0.3 / \sqrt{P_{f,ii}}` (``STATE_SCALE_FACTOR``), and the slack in
+  units of ``SLACK_SCALE_FACTOR`` times the lateral error's scale.
+
+The constraint rows are the same constraints written in these variables
+(``u_k = L^{-T} \tilde v_k - K \mathrm{diag}(\sigma) \tilde z_k``).  The structure
+(sparsity) is built once, at construction; each step updates only ``q`` (the
+unconstrained optimum from the preview), ``l`` and ``u`` (the measurement, the
+previewed curvature, the rate bounds about the previous input); when the speed
+moves more than ``speed_tolerance`` from the plant in use, the matrix values
+(``Px``, ``Ax``: the dynamics, gain and scaling at the new speed) are updated
+with the same sparsity pattern.  The warm start is the unconstrained optimum
+plus the previous solution's deviation from its own, shifted one sample, with
+the states rolled out exactly and the duals shifted: without active
+constraints it is the solution and OSQP stops after one iteration.
 
 Fallback
 --------
@@ -94,11 +120,14 @@ __all__ = ["MPCWeights", "MPC_PRESETS", "MPCController", "design_mpc", "lane_vio
            "DEFAULT_SOLVER_SETTINGS"]
 
 #: OSQP settings of the controller (any of them can be overridden by ``solver_settings``).
-#: ``check_termination = 5``: with a shifted warm start the solve often converges in < 25
-#: iterations, OSQP's default check interval; 1e-4 tolerances keep the first move within
-#: ~0.1 N m of the exact optimum.
-DEFAULT_SOLVER_SETTINGS = {"eps_abs": 1e-4, "eps_rel": 1e-4, "max_iter": 4000, "check_termination": 5,
-                           "polishing": False, "warm_starting": True, "verbose": False}
+#: A fixed ``rho`` (no adaptation): every rho update refactorises the KKT matrix (~4 ms here);
+#: 0.3 needed the fewest iterations with the steer-torque limit binding (0.03-1 tried).
+#: ``check_termination = 5``: a check costs about one iteration (~55 us); the first iteration
+#: is always checked (see ``MPCController``), so an exact warm start stops after one.
+#: ``max_iter = 1000`` (~60 ms here) bounds a step's time before the fallback takes over.
+DEFAULT_SOLVER_SETTINGS = {"eps_abs": 1e-4, "eps_rel": 1e-4, "max_iter": 1000, "check_termination": 5,
+                           "rho": 0.3, "adaptive_rho": False, "polishing": False, "warm_starting": True,
+                           "verbose": False}
 
 _SOLVED = {int(osqp.SolverStatus.OSQP_SOLVED)}
 
@@ -119,11 +148,10 @@ class MPCWeights:
         Weight on the steer-torque rate (per (N m/s)^2), the rate taken as the
         difference of successive samples over the sample time.
     lane_penalty : float
-        Weight of the L1 penalty on the lane slack (per metre outside the lane
-        per sample).  Exact (the soft lane is met whenever it can be) when it
-        exceeds the largest multiplier of the hard lane constraint; the
-        presets' 1e4 is ~50 times the largest multiplier seen in lane changes
-        at 10-30 m/s with the 15 N m steer torque limit.
+        Weight of the L1 penalty on the lane slack (cost per metre outside the
+        lane per sample).  Exact (the soft lane is met whenever it can be) when
+        it exceeds the largest multiplier of the hard lane constraint; see
+        ``MPC_PRESETS`` for the presets' values.
     """
 
     state_weights: dict = field(default_factory=dict)
@@ -169,14 +197,18 @@ class MPCWeights:
 #: Tight to loose path following.  The state and input weights are those of the LQR presets
 #: (``ptwctl.design.lqr``), so that the controllers compare at equal weights; the steer-torque
 #: rate weight (1e-6 per (N m/s)^2 costs as much at 100 N m/s as 3 N m of steady torque in
-#: "medium") smooths the torque.
+#: "medium") smooths the torque.  Lane penalties: the largest multipliers of the hard lane,
+#: measured with the lane squeezed to 70 % of the unconstrained predicted error in lane changes
+#: at 20 and 30 m/s (60 and 15 N m steer-torque limits), were 8.6e4 (tight), 5.1e3 (medium) and
+#: 9.6e2 (loose) per metre; the penalties 1e5, 1e4 and 3e3 exceed them.  Much larger values
+#: slow OSQP (the lane duals grow with the penalty) without changing the solution.
 MPC_PRESETS = {
     "tight": MPCWeights({"lateral_error": 100.0, "heading_error": 10.0, "roll": 1.0},
-                        {"steer_torque": 1e-3, "torso_torque": 1e-2, "pelvis_force": 1e-4}, 1e-6, 1e4),
+                        {"steer_torque": 1e-3, "torso_torque": 1e-2, "pelvis_force": 1e-4}, 1e-6, 1e5),
     "medium": MPCWeights({"lateral_error": 10.0, "heading_error": 1.0, "roll": 1.0},
                          {"steer_torque": 1e-3, "torso_torque": 1e-2, "pelvis_force": 1e-4}, 1e-6, 1e4),
     "loose": MPCWeights({"lateral_error": 1.0, "heading_error": 0.1, "roll": 1.0},
-                        {"steer_torque": 1e-2, "torso_torque": 1e-1, "pelvis_force": 1e-3}, 1e-5, 1e4),
+                        {"steer_torque": 1e-2, "torso_torque": 1e-1, "pelvis_force": 1e-3}, 1e-5, 3e3),
 }
 
 
@@ -233,7 +265,8 @@ class _LinearModel:
 #: diagonal becomes STATE_SCALE_FACTOR^-2 = 100 per unit z~^2 against 1 per unit v~^2.  Chosen by
 #: measurement: factors 0.03-0.1 converge in 25-50 cold iterations to 1e-8 of the exact first
 #: move at 10-30 m/s; a factor of 1 needs ~10 times more and 10 does not converge in 4000.
-STATE_SCALE_FACTOR = 0.1
+STATE_SCALE_FACTOR = 0.3
+SLACK_SCALE_FACTOR = 10.0
 
 
 class MPCController(Controller):
@@ -472,7 +505,7 @@ class MPCController(Controller):
         e = self.state_names.index("lateral_error")
         for sign, label in ((-1.0, "lane_left"), (1.0, "lane_right")):
             for k in range(1, n + 1):
-                add([row + k - 1] * 2, [z(k) + e, s(k)], [sz[e], sign])
+                add([row + k - 1] * 2, [z(k) + e, s(k)], [sz[e], sign * self._slack_unit(model)])
             blocks[label], row = (row, row + n), row + n
         add(row + np.arange(n), [s(k) for k in range(1, n + 1)], np.ones(n))
         blocks["slack"], row = (row, row + n), row + n
@@ -503,11 +536,14 @@ class MPCController(Controller):
             lower[start:stop], upper[start:stop] = lo, hi
         self._lower, self._upper = lower, upper
         self._q = np.zeros(self.n_variables)
-        self._q[s(1):s(n) + 1] = self.weights.lane_penalty
         self.solver = osqp.OSQP()
         self.solver.setup(self._p_pattern.matrix(p_vals), self._q.copy(), self._a_pattern.matrix(a_vals),
                           lower.copy(), upper.copy(), **self.solver_settings)
         self.setup_count += 1
+
+    def _slack_unit(self, model: _LinearModel) -> float:
+        """Metres of lane slack per unit of the slack variable (the lateral error's scale)."""
+        return SLACK_SCALE_FACTOR * float(model.state_scale[self.state_names.index("lateral_error")])
 
     def _limit(self, name: str) -> InputLimit:
         limit = self.limits.get(name)
@@ -577,16 +613,17 @@ class MPCController(Controller):
             optimum = model.feedforward @ curvature  # v~*, the unconstrained optimum
             q = self._q.copy()
             q[v_at(0):s_at(1)] = -2.0 * optimum
+            q[s_at(1):] = self.weights.lane_penalty * self._slack_unit(model)
             self.solver.update(q=q, l=lower, u=upper)
             self.solver.warm_start(*self._warm_start(rhs[:nz], optimum, curvature))
-            result = self.solver.solve(raise_error=False)
+            result, iterations, solve_time = self._solve()
             info = result.info
-            record.update(status=str(info.status), status_val=int(info.status_val), iterations=int(info.iter),
-                          solve_time=float(info.solve_time), objective=float(info.obj_val))
+            record.update(status=str(info.status), status_val=int(info.status_val), iterations=iterations,
+                          solve_time=solve_time, objective=float(info.obj_val))
             solution = np.array(result.x, float)
             if int(info.status_val) not in _SOLVED or not np.all(np.isfinite(solution)):
                 raise _SolveFailed(f"OSQP status {info.status}")
-            record["lane_slack_max"] = float(np.max(solution[s_at(1):s_at(n) + 1]))
+            record["lane_slack_max"] = float(np.max(solution[s_at(1):s_at(n) + 1])) * self._slack_unit(model)
             z0 = solution[:nz] * model.state_scale
             inputs = model.input_map @ solution[v_at(0):v_at(0) + nu] - model.gain @ z0
             self._warm = self._shifted(solution, np.array(result.y, float), optimum)
@@ -609,6 +646,23 @@ class MPCController(Controller):
         out = super().step(t, measurement, preview)
         self.log.append(self.last_info)
         return out
+
+    def _solve(self):
+        """OSQP from the warm start: one iteration with a termination check (enough when the warm
+        start is the solution), then, if needed, on with checks every ``check_termination``."""
+        settings = self.solver_settings
+        interval, budget = int(settings["check_termination"]), int(settings["max_iter"])
+        if interval > 1 and budget > 1:
+            self.solver.update_settings(max_iter=1, check_termination=1)
+            result = self.solver.solve(raise_error=False)
+            iterations, solve_time = int(result.info.iter), float(result.info.solve_time)
+            if int(result.info.status_val) in _SOLVED:
+                return result, iterations, solve_time
+            self.solver.update_settings(max_iter=budget - iterations, check_termination=interval)
+        else:
+            iterations, solve_time = 0, 0.0
+        result = self.solver.solve(raise_error=False)
+        return result, iterations + int(result.info.iter), solve_time + float(result.info.solve_time)
 
     def _warm_start(self, z0: np.ndarray, optimum: np.ndarray, curvature: np.ndarray):
         """Primal and dual warm start: the unconstrained optimum plus the previous solution's
@@ -655,7 +709,7 @@ class MPCController(Controller):
         solution = np.array(self.solver._solver.solution.x, float)
         z = solution[:v_at(0)].reshape(n + 1, nz) * self.model.state_scale
         v = solution[v_at(0):s_at(1)].reshape(n, nu) @ self.model.input_map.T
-        return {"states": z[:, :-1], "inputs": v - z[:-1] @ self.model.gain.T, "slack": solution[s_at(1):]}
+        return {"states": z[:, :-1], "inputs": v - z[:-1] @ self.model.gain.T, "slack": solution[s_at(1):] * self._slack_unit(self.model)}
 
 
 class _SolveFailed(RuntimeError):
