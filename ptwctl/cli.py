@@ -64,11 +64,13 @@ def build_parser() -> argparse.ArgumentParser:
     from .analysis.cli import add_analysis_commands
     from .design.cli import add_design_commands
     from .plant.cli import add_plant_commands
+    from .validation.campaign_cli import add_campaign_commands
     from .validation.cli import add_validation_commands
     add_plant_commands(commands)
     add_analysis_commands(commands)
     add_design_commands(commands)
     add_validation_commands(commands)
+    add_campaign_commands(commands)
     return parser
 
 

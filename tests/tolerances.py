@@ -213,3 +213,21 @@ PID_WINDUP_RUNAWAY = 5.0
 # Tuning cost of the shipped gains vs SHIPPED_COSTS (quoted to 4 digits:
 # <= 2.2e-4 relative).
 PID_SHIPPED_COST_RTOL = 1e-3
+# --- design: MPC ---------------------------------------------------------------
+# MPC first move vs the infinite-horizon preview LQR (scipy DARE on plant +
+# previous steer torque + curvature register), no active constraint, OSQP at
+# 1e-10 and polished: the two are the same LQ problem, so only round-off of a
+# 115-state DARE and of OSQP's KKT solves remains (measured <= 3e-9 relative);
+# the issue asks 1e-4.
+MPC_PREVIEW_LQR_RTOL = 1e-4
+# Lane slack (m) when the hard lane is feasible (exact L1 penalty) and when no
+# lane constraint is near: zero up to OSQP's tolerance, which leaves ~1e-9 m
+# at 1e-10 (measured <= 2e-10 m); 1e-6 m is far below any lane scale.
+MPC_LANE_SLACK_ATOL = 1e-6
+# The steer-torque limit and its rate: the applied input is clipped exactly by
+# Controller.step, so only the float comparison remains; 1e-9 N m.
+MPC_STEER_LIMIT_ATOL = 1e-9
+# A QP whose matrix values were updated to a new speed vs one built there:
+# identical data up to the order of summation, both solved at 1e-10 and
+# polished (measured <= 1e-9 relative); 1e-6.
+MPC_SPEED_UPDATE_RTOL = 1e-6
