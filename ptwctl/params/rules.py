@@ -59,6 +59,18 @@ def check_consistency(params: ParameterSet) -> None:
                   f"add [{absent}] or remove [{present}]")
     if "rider_pelvis" in params and params["rider_pelvis"]["carved_from_main_frame"] == 1.0:
         _check_carving(params)
+    _check_derived_finite(params)
+
+
+def _check_derived_finite(params: ParameterSet) -> None:
+    """Huge values can overflow the derived quantities (weights of 1e308 kg): reject them."""
+    from .derived import derived_quantities
+    with np.errstate(all="ignore"):
+        derived = derived_quantities(params)
+    for key, value in derived.items():
+        if not np.all(np.isfinite(value)):
+            raise ParameterError(f"{params.origin}: derived {key} = {value!r}: not finite, so some mass, "
+                                 f"length or gravity is absurdly large; give values of physical size")
 
 
 def _check_carving(params: ParameterSet) -> None:
