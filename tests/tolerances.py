@@ -215,19 +215,26 @@ PID_WINDUP_RUNAWAY = 5.0
 PID_SHIPPED_COST_RTOL = 1e-3
 # --- design: MPC ---------------------------------------------------------------
 # MPC first move vs the infinite-horizon preview LQR (scipy DARE on plant +
-# previous steer torque + curvature register), no active constraint, OSQP at
-# 1e-10 and polished: the two are the same LQ problem, so only round-off of a
-# 115-state DARE and of OSQP's KKT solves remains (measured <= 3e-9 relative);
-# the issue asks 1e-4.
+# previous steer torque + a 100-sample curvature register), no active
+# constraint, OSQP at 1e-7 and polished: the same LQ problem, so only round-off
+# of a 115-state DARE and of OSQP's KKT solves remains (measured <= 6e-11
+# relative at 10, 20, 30 m/s, warm and cold); the issue asks 1e-4.
 MPC_PREVIEW_LQR_RTOL = 1e-4
-# Lane slack (m) when the hard lane is feasible (exact L1 penalty) and when no
-# lane constraint is near: zero up to OSQP's tolerance, which leaves ~1e-9 m
-# at 1e-10 (measured <= 2e-10 m); 1e-6 m is far below any lane scale.
+# Lane slack (m) where no lane constraint needs it, and where the hard lane is
+# feasible (exact L1 penalty; polished, with the optional quadratic slack
+# term): zero up to round-off (measured 1.6e-15 m); 1e-6 m is far below any
+# lane scale and far above round-off.
 MPC_LANE_SLACK_ATOL = 1e-6
 # The steer-torque limit and its rate: the applied input is clipped exactly by
 # Controller.step, so only the float comparison remains; 1e-9 N m.
 MPC_STEER_LIMIT_ATOL = 1e-9
-# A QP whose matrix values were updated to a new speed vs one built there:
-# identical data up to the order of summation, both solved at 1e-10 and
-# polished (measured <= 1e-9 relative); 1e-6.
+# Two polished QPs with the same data (matrix values updated to a new speed vs
+# built there; soft lane with zero slack vs hard lane): measured bitwise equal
+# first moves; 1e-6 relative allows a different order of summation.
 MPC_SPEED_UPDATE_RTOL = 1e-6
+# Soft lane with the presets (no quadratic term) at the controller's own OSQP
+# tolerance 1e-4, the hard lane feasible: ADMM converges slowly at a binding
+# lane (~3600 iterations) and stops with a slack of 2.5e-4 m and a first steer
+# torque 0.28 % from the hard lane's; 1 mm and 1 % bound them by ~4.
+MPC_SOFT_LANE_ATOL = 1e-3
+MPC_SOFT_LANE_MOVE_RTOL = 1e-2

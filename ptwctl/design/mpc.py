@@ -95,9 +95,16 @@ gain of the same augmented plant, ``G_j`` its preview feed-forward from the
 same Riccati solution), and its record says ``fallback=True`` with the reason.
 Saturation and rate limits are then applied by :class:`Controller.step`.
 
-Every step's record (``last_info``, appended to ``log``) holds the solver
-status, iterations, OSQP's solve time, the wall time of the step, whether it
-fell back, the predicted lane slack and whether the matrices were updated.
+Every step's record (``last_info``, appended to ``log``) holds ``t``, ``speed``,
+the solver ``status`` / ``status_val``, ``iterations``, OSQP's ``solve_time`` and
+the step's ``wall_time`` (s), ``fallback`` and its ``reason``,
+``matrices_updated``, the predicted ``lane_slack_max`` (m), ``objective``,
+``raw_inputs`` (before saturation) and ``saturated``.  :func:`solve_statistics`
+summarises a log, :func:`lane_violations` measures a run's lane violations.
+
+Weak spot: a binding soft lane (the lane narrower than the path the limits
+allow) gives lane multipliers of the size of the penalty, which ADMM reaches
+slowly; such steps may need hundreds of iterations or fall back.
 """
 
 from __future__ import annotations
@@ -152,12 +159,22 @@ class MPCWeights:
         lane per sample).  Exact (the soft lane is met whenever it can be) when
         it exceeds the largest multiplier of the hard lane constraint; see
         ``MPC_PRESETS`` for the presets' values.
+    lane_quadratic : float
+        Weight of an optional quadratic penalty on the slack (per m^2 per
+        sample, default 0).  It does not change the solution while the lane
+        can be held (the L1 term alone decides exactness); it gives the slack
+        curvature, which lets OSQP converge much faster when the lane binds
+        (at 90 % of the free error, 20 m/s: 66 instead of 3600 iterations with
+        1e4) but slows every other step (the slack's Hessian entry dominates
+        OSQP's cost scaling: 91 instead of 41 median iterations at 30 m/s with
+        a binding steer-torque limit and 1e3), hence off by default.
     """
 
     state_weights: dict = field(default_factory=dict)
     input_weights: dict = field(default_factory=dict)
     steer_torque_rate: float = 0.0
     lane_penalty: float = 1e4
+    lane_quadratic: float = 0.0
 
     def __post_init__(self):
         for group in (self.state_weights, self.input_weights):
@@ -168,6 +185,8 @@ class MPCWeights:
             raise DesignError(f"steer_torque_rate = {self.steer_torque_rate}: must be finite and >= 0")
         if not (math.isfinite(self.lane_penalty) and self.lane_penalty > 0):
             raise DesignError(f"lane_penalty = {self.lane_penalty}: must be finite and positive")
+        if not (math.isfinite(self.lane_quadratic) and self.lane_quadratic >= 0):
+            raise DesignError(f"lane_quadratic = {self.lane_quadratic}: must be finite and >= 0")
 
     @classmethod
     def from_preset(cls, name: str) -> "MPCWeights":
@@ -261,11 +280,15 @@ class _LinearModel:
     rollout: np.ndarray  # (z~_0 .. z~_N) = rollout @ (z~_0, v~, kappa), for the warm start
 
 
-#: Scaled augmented state z~ = z / (STATE_SCALE_FACTOR / sqrt(P_ii)): the terminal cost's
-#: diagonal becomes STATE_SCALE_FACTOR^-2 = 100 per unit z~^2 against 1 per unit v~^2.  Chosen by
-#: measurement: factors 0.03-0.1 converge in 25-50 cold iterations to 1e-8 of the exact first
-#: move at 10-30 m/s; a factor of 1 needs ~10 times more and 10 does not converge in 4000.
+#: Scaled augmented state z~ = z / (STATE_SCALE_FACTOR / sqrt(P_ii)) (P the DARE solution; a
+#: diagonal below 1e-6 of the largest, the previous steer torque without a rate weight, is
+#: floored there).  Chosen by measurement in the 20 m/s lane change with a binding 15 N m steer
+#: torque limit and rho = 0.3: p99 of 46 iterations with 0.3, 56-87 with 0.1, 107-205 with 1.
 STATE_SCALE_FACTOR = 0.3
+#: Metres of lane slack per unit of its variable, in units of the lateral error's scale:
+#: the slack's cost q = lane_penalty * unit stays near 1e3 and its coefficient in the lane rows
+#: near ten times the lateral error's.  Measured (same run, penalty 1e4): 1 gives a p99 of 300
+#: iterations, 10 gives 46, 100 does not converge in 4000.
 SLACK_SCALE_FACTOR = 10.0
 
 
@@ -411,7 +434,7 @@ class MPCController(Controller):
         for k in range(self.horizon):
             feedforward[k * nu:(k + 1) * nu, k:] = -root.T @ preview_gain[:, :self.horizon - k]
         diagonal = np.diag(riccati)
-        state_scale = STATE_SCALE_FACTOR / np.sqrt(np.maximum(diagonal, 1e-9 * diagonal.max()))
+        state_scale = STATE_SCALE_FACTOR / np.sqrt(np.maximum(diagonal, 1e-6 * diagonal.max()))
         input_map = np.linalg.inv(root.T)
         # prediction in scaled variables: z~_{k+1} = Ac z~_k + Bv v~_k + Ek kappa_k
         nz, n = nx + 1, self.horizon
@@ -443,8 +466,9 @@ class MPCController(Controller):
         the speed; ``q = -2 v~*`` carries the preview.
         """
         nz, nu, n, z, v, s = self._index()
-        index = v(0) + np.arange(n * nu)
-        return index, index, np.full(n * nu, 2.0)
+        index = np.concatenate([v(0) + np.arange(n * nu), s(1) + np.arange(n)])
+        slack = 2.0 * self.weights.lane_quadratic * self._slack_unit(model) ** 2
+        return index, index, np.concatenate([np.full(n * nu, 2.0), np.full(n, slack)])
 
     def _input_row(self, model: _LinearModel, k: int, j: int, sign: float = 1.0):
         """Entries of ``sign * u_k[j] = sign * (L^-T v~_k - K S z~_k)[j]``."""
@@ -556,11 +580,13 @@ class MPCController(Controller):
         a_vals = self._constraint_entries(model)[2]
         self.solver.update(Px=self._p_pattern.data(p_vals), Ax=self._a_pattern.data(a_vals))
         self.model = model
+        self._warm = None  # the kept deviations and duals are in the old plant's scaling
 
     # -- the loop ------------------------------------------------------------------------
     def _reset(self) -> None:
         self.log = []
         self._warm = None
+        self._solution = None
 
     def state_vector(self, measurement: Mapping[str, float]) -> np.ndarray:
         """The measured state in the plant's order."""
@@ -615,7 +641,7 @@ class MPCController(Controller):
             q[v_at(0):s_at(1)] = -2.0 * optimum
             q[s_at(1):] = self.weights.lane_penalty * self._slack_unit(model)
             self.solver.update(q=q, l=lower, u=upper)
-            self.solver.warm_start(*self._warm_start(rhs[:nz], optimum, curvature))
+            self.solver.warm_start(*self._warm_start(rhs[:nz], optimum, curvature, q[s_at(1)]))
             result, iterations, solve_time = self._solve()
             info = result.info
             record.update(status=str(info.status), status_val=int(info.status_val), iterations=iterations,
@@ -627,8 +653,10 @@ class MPCController(Controller):
             z0 = solution[:nz] * model.state_scale
             inputs = model.input_map @ solution[v_at(0):v_at(0) + nu] - model.gain @ z0
             self._warm = self._shifted(solution, np.array(result.y, float), optimum)
+            self._solution = (solution, model)
         except Exception as error:  # never an exception inside the loop: fall back to the LQ optimum
             record["fallback"] = True
+            self._solution = None
             record["reason"] = str(error) if isinstance(error, _SolveFailed) else f"{type(error).__name__}: {error}"
             self._warm = None
             try:
@@ -664,16 +692,19 @@ class MPCController(Controller):
         result = self.solver.solve(raise_error=False)
         return result, iterations + int(result.info.iter), solve_time + float(result.info.solve_time)
 
-    def _warm_start(self, z0: np.ndarray, optimum: np.ndarray, curvature: np.ndarray):
+    def _warm_start(self, z0: np.ndarray, optimum: np.ndarray, curvature: np.ndarray, slack_cost: float):
         """Primal and dual warm start: the unconstrained optimum plus the previous solution's
         deviation from its own, shifted one sample; the states rolled out exactly.
 
-        Without active constraints this is the solution (all duals zero), so OSQP stops at its
-        first termination check; with constraints it carries their effect over from the last step.
+        Without active constraints this is the solution (all duals zero but those of the slacks'
+        bounds, which carry the slack cost), so OSQP stops at its first termination check; with
+        constraints it carries their effect over from the last step.
         """
         nz, nu, n, z_at, v_at, s_at = self._index()
         if self._warm is None:
             deviation, slack, dual = np.zeros(n * nu), np.zeros(n), np.zeros(self.n_constraints)
+            start, stop = self._blocks["slack"]
+            dual[start:stop] = -slack_cost  # P x + q + A' y = 0 in the slack columns
         else:
             deviation, slack, dual = self._warm
         inputs = optimum + deviation
@@ -705,11 +736,14 @@ class MPCController(Controller):
 
     def predicted(self) -> dict:
         """The last solution in physical units: ``states`` (N+1, nx), ``inputs`` (N, nu), ``slack`` (N,)."""
+        if self._solution is None:
+            raise DesignError("predicted(): no solution yet (or the last step fell back); call step() first")
         nz, nu, n, z_at, v_at, s_at = self._index()
-        solution = np.array(self.solver._solver.solution.x, float)
-        z = solution[:v_at(0)].reshape(n + 1, nz) * self.model.state_scale
-        v = solution[v_at(0):s_at(1)].reshape(n, nu) @ self.model.input_map.T
-        return {"states": z[:, :-1], "inputs": v - z[:-1] @ self.model.gain.T, "slack": solution[s_at(1):] * self._slack_unit(self.model)}
+        solution, model = self._solution
+        z = solution[:v_at(0)].reshape(n + 1, nz) * model.state_scale
+        v = solution[v_at(0):s_at(1)].reshape(n, nu) @ model.input_map.T
+        return {"states": z[:, :-1], "inputs": v - z[:-1] @ model.gain.T,
+                "slack": solution[s_at(1):] * self._slack_unit(model)}
 
 
 class _SolveFailed(RuntimeError):
