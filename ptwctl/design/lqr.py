@@ -20,7 +20,8 @@ import numpy as np
 from ..errors import DesignError
 from .base import CONTROL_INPUTS, Controller, InputLimit, Preview
 
-__all__ = ["LQRWeights", "WEIGHT_PRESETS", "weight_matrices", "lqr_gain", "LQRController", "design_lqr"]
+__all__ = ["LQRWeights", "WEIGHT_PRESETS", "weight_matrices", "diagonal_weights", "lqr_gain", "LQRController",
+           "design_lqr"]
 
 
 @dataclass(frozen=True)
@@ -58,21 +59,36 @@ WEIGHT_PRESETS = {
 }
 
 
-def weight_matrices(plant: control.StateSpace, weights: LQRWeights, inputs=CONTROL_INPUTS,
-                    extra_states: tuple = ()) -> tuple[np.ndarray, np.ndarray]:
-    """``(Q, R)`` for the plant's states (plus ``extra_states``) and the controlled ``inputs``."""
-    states = list(plant.state_labels) + list(extra_states)
-    for name in weights.state_weights:
-        if name not in states:
-            raise DesignError(f"state weight {name!r}: not a state of the plant; states: {', '.join(states)}")
-    q = np.diag([float(weights.state_weights.get(n, 0.0)) for n in states])
+def diagonal_weights(state_weights, input_weights, state_names, input_names=CONTROL_INPUTS):
+    """``(Q, R)``: diagonal weight matrices by name, checked (shared by LQR, preview and MPC).
+
+    Raises
+    ------
+    DesignError
+        For a weight on an unknown state or input, or a controlled input without a positive weight.
+    """
+    state_names, input_names = list(state_names), list(input_names)
+    unknown = [n for n in state_weights if n not in state_names]
+    if unknown:
+        raise DesignError(f"state weights {unknown}: not states of the plant ({unknown[0]!r} is not a state); "
+                          f"states: {', '.join(state_names)}")
+    unknown = [n for n in input_weights if n not in input_names]
+    if unknown:
+        raise DesignError(f"input weights {unknown}: not controlled inputs; inputs: {', '.join(input_names)}")
     r_values = []
-    for name in inputs:
-        w = float(weights.input_weights.get(name, 0.0))
+    for name in input_names:
+        w = float(input_weights.get(name, 0.0))
         if not w > 0:
             raise DesignError(f"input weight {name!r} = {w}: every controlled input needs a positive weight")
         r_values.append(w)
-    return q, np.diag(r_values)
+    return np.diag([float(state_weights.get(n, 0.0)) for n in state_names]), np.diag(r_values)
+
+
+def weight_matrices(plant: control.StateSpace, weights: LQRWeights, inputs=CONTROL_INPUTS,
+                    extra_states: tuple = ()) -> tuple[np.ndarray, np.ndarray]:
+    """``(Q, R)`` for the plant's states (plus ``extra_states``) and the controlled ``inputs``."""
+    return diagonal_weights(weights.state_weights, weights.input_weights,
+                            list(plant.state_labels) + list(extra_states), inputs)
 
 
 def _controlled(plant: control.StateSpace, inputs) -> np.ndarray:

@@ -122,6 +122,7 @@ import scipy.sparse as sparse
 
 from ..errors import DesignError
 from .base import CONTROL_INPUTS, Controller, InputLimit, Preview
+from .lqr import diagonal_weights
 
 __all__ = ["MPCWeights", "MPC_PRESETS", "MPCController", "design_mpc", "lane_violations", "solve_statistics",
            "DEFAULT_SOLVER_SETTINGS"]
@@ -197,20 +198,7 @@ class MPCWeights:
 
     def matrices(self, state_names, input_names=CONTROL_INPUTS) -> tuple[np.ndarray, np.ndarray]:
         """``(Q, R)``: diagonal weight matrices in the order of ``state_names`` and ``input_names``."""
-        state_names = list(state_names)
-        unknown = [n for n in self.state_weights if n not in state_names]
-        if unknown:
-            raise DesignError(f"state weights {unknown}: not states of the plant; states: {', '.join(state_names)}")
-        unknown = [n for n in self.input_weights if n not in input_names]
-        if unknown:
-            raise DesignError(f"input weights {unknown}: not controlled inputs; inputs: {', '.join(input_names)}")
-        r = []
-        for name in input_names:
-            value = float(self.input_weights.get(name, 0.0))
-            if not value > 0:
-                raise DesignError(f"input weight {name!r} = {value}: every controlled input needs a positive weight")
-            r.append(value)
-        return np.diag([float(self.state_weights.get(n, 0.0)) for n in state_names]), np.diag(r)
+        return diagonal_weights(self.state_weights, self.input_weights, state_names, input_names)
 
 
 #: Tight to loose path following.  The state and input weights are those of the LQR presets
